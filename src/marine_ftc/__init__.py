@@ -1,0 +1,30 @@
+"""marine-ftc: fault-tolerant control of over-actuated underwater vehicles.
+
+The public API, in the order data flows (see ``docs/`` and ``../shared/DESIGN.md``):
+
+- :mod:`marine_ftc.scenario` -- validated scenario files (TOML) and the built-in scenarios;
+- :mod:`marine_ftc.vehicle`, :mod:`marine_ftc.thrusters`, :mod:`marine_ftc.faults`,
+  :mod:`marine_ftc.disturbance`, :mod:`marine_ftc.reference` -- the plant and its inputs;
+- :mod:`marine_ftc.controllers` -- baseline, PEFC/PFC and AOFC controllers;
+- :mod:`marine_ftc.simulate` -- the fixed-step loop; :func:`simulate` returns a result with an
+  :class:`xarray.Dataset` of every signal;
+- :mod:`marine_ftc.metrics` -- the KPI registry.
+"""
+
+from marine_ftc.errors import ConfigError, DivergenceError, MarineFTCError
+
+__version__ = "0.1.0"
+
+__all__ = ["ConfigError", "DivergenceError", "MarineFTCError", "__version__"]
+
+
+def __getattr__(name: str):  # lazy: importing numba kernels is not free
+    if name in ("simulate", "SimulationResult"):
+        from marine_ftc import simulate as _sim
+
+        return getattr(_sim, name if name != "simulate" else "simulate")
+    if name in ("Scenario", "load_scenario", "builtin_scenario"):
+        from marine_ftc import scenario as _sc
+
+        return getattr(_sc, name)
+    raise AttributeError(name)

@@ -1,0 +1,192 @@
+"""The ``marine-ftc`` command line: parse, call the API, print. Exit codes:
+0 success, 2 invalid input (one line per problem, no traceback), 3 a run diverged (its partial
+results are still written), 1 any other error of the tool."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from marine_ftc.errors import ConfigError, MarineFTCError
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+                  help="Simulate and evaluate fault-tolerant control of over-actuated underwater vehicles.")
+scenario_app = typer.Typer(no_args_is_help=True, help="Built-in scenarios: list and export.")
+app.add_typer(scenario_app, name="scenario")
+
+
+def _fail(exc: MarineFTCError) -> None:
+    lines = getattr(exc, "lines", None) or [str(exc)]
+    for line in lines:
+        typer.echo(f"error: {line}", err=True)
+    raise typer.Exit(exc.exit_code)
+
+
+def _console():
+    from rich.console import Console
+
+    return Console()
+
+
+@scenario_app.command("list")
+def scenario_list() -> None:
+    """Name and describe the built-in scenarios."""
+    from marine_ftc.scenario import BUILTINS, builtin_scenario
+
+    for name in BUILTINS:
+        typer.echo(f"{name:18s} {builtin_scenario(name).description}")
+
+
+@scenario_app.command("export")
+def scenario_export(name: str) -> None:
+    """Print a built-in scenario as complete, commented, editable TOML."""
+    from marine_ftc.scenario import builtin_scenario, to_toml
+
+    try:
+        typer.echo(to_toml(builtin_scenario(name)), nl=False)
+    except ConfigError as exc:
+        _fail(exc)
+
+
+@app.command()
+def check(file: Path) -> None:
+    """Validate a scenario file; print one line per problem and exit 2 if it is invalid."""
+    from marine_ftc.scenario import load_scenario
+
+    try:
+        sc = load_scenario(file)
+    except ConfigError as exc:
+        _fail(exc)
+    typer.echo(f"ok: scenario '{sc.name}', {len(sc.thrusters.G[0])} thrusters, "
+               f"{len(sc.faults)} faults, {sc.simulation.duration:g} s, controller {sc.controller.name}")
+
+
+@app.command("controllers")
+def controllers_cmd() -> None:
+    """List the registered controllers."""
+    from marine_ftc.controllers import REGISTRY, controller_names
+
+    for name in controller_names():
+        typer.echo(f"{name:10s} {REGISTRY[name][2]}")
+
+
+@app.command("metrics")
+def metrics_cmd() -> None:
+    """List the metric registry (name, unit, definition) as a Markdown table."""
+    from marine_ftc.metrics import metrics_markdown
+
+    typer.echo(metrics_markdown())
+
+
+def metrics_table(metrics: dict, title: str):
+    from rich.table import Table
+
+    table = Table(title=title)
+    table.add_column("metric")
+    table.add_column("value", justify="right")
+    for k, v in metrics.items():
+        if isinstance(v, list):
+            s = ", ".join("nan" if x is None else f"{x:.4g}" for x in v)
+        elif isinstance(v, float):
+            s = f"{v:.6g}"
+        else:
+            s = str(v)
+        table.add_row(k, s)
+    return table
+
+
+def write_run_outputs(res, out: Path, title: str) -> None:
+    """run.nc, metrics.json and summary.png of one run into ``out``."""
+    from marine_ftc.plots import summary_figure
+
+    out.mkdir(parents=True, exist_ok=True)
+    res.to_netcdf(out / "run.nc")
+    (out / "metrics.json").write_text(json.dumps(res.metrics, indent=2, allow_nan=False,
+                                                 default=_json_default))
+    summary_figure(res.dataset, out / "summary.png", title=title)
+
+
+def _json_default(o):
+    import numpy as np
+
+    if isinstance(o, np.generic):
+        return o.item()
+    raise TypeError(type(o))
+
+
+@app.command()
+def run(
+    scenario: Annotated[str, typer.Argument(help="a TOML file or a built-in name (see `scenario list`)")] = "paper",
+    controller: Annotated[str | None, typer.Option(help="controller name (default: the scenario's)")] = None,
+    variant: Annotated[str | None, typer.Option(help="controller variant, e.g. printed|repaired for pefc")] = None,
+    out: Annotated[Path, typer.Option(help="output directory")] = Path("out/run"),
+    seed: Annotated[int | None, typer.Option(help="override simulation.seed")] = None,
+) -> None:
+    """Run a scenario: print the metrics, write DIR/run.nc, DIR/metrics.json, DIR/summary.png."""
+    from marine_ftc.scenario import load_scenario
+
+    try:
+        sc = load_scenario(scenario)
+        if seed is not None:
+            sc = sc.model_copy(update={"simulation": sc.simulation.model_copy(update={"seed": seed})})
+        res = _run_with_progress(sc, controller, variant)
+    except MarineFTCError as exc:
+        _fail(exc)
+    name = res.dataset.attrs["controller"]
+    title = f"{sc.name} / {name}" + (f" ({res.dataset.attrs.get('controller_variant')})"
+                                      if res.dataset.attrs.get("controller_variant") else "")
+    write_run_outputs(res, out, title)
+    _console().print(metrics_table(res.metrics, title))
+    typer.echo(f"wrote {out / 'run.nc'}, {out / 'metrics.json'}, {out / 'summary.png'}")
+    if res.diverged:
+        typer.echo(f"error: simulation diverged at t = {res.divergence_time:.3f} s: signal "
+                   f"'{res.divergence_signal}' blew up; results up to then were written", err=True)
+        raise typer.Exit(3)
+
+
+def _run_with_progress(sc, controller, variant):
+    """Compile and run; a progress bar shows for runs expected to last more than ~2 s."""
+    import threading
+
+    from rich.progress import Progress
+
+    from marine_ftc.scenario import compile_scenario
+    from marine_ftc.simulate import run_inputs
+
+    inp = compile_scenario(sc, controller=controller, variant=variant)
+    result = {}
+
+    def work():
+        try:
+            result["res"] = run_inputs(inp)
+        except BaseException as exc:  # re-raised in the main thread
+            result["exc"] = exc
+
+    th = threading.Thread(target=work, daemon=True)
+    th.start()
+    th.join(2.0)  # numba compilation (first run) or a long scenario
+    if th.is_alive():
+        with Progress(transient=True) as prog:
+            task = prog.add_task(f"simulating {sc.name} ({sc.simulation.duration:g} s)", total=None)
+            while th.is_alive():
+                th.join(0.2)
+                prog.advance(task)
+    if "exc" in result:
+        raise result["exc"]
+    return result["res"]
+
+
+def main() -> None:
+    try:
+        app()
+    except KeyboardInterrupt:
+        typer.echo("interrupted", err=True)
+        sys.exit(130)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,84 @@
+"""The controller protocol, and compiled controllers that the simulation loop runs natively.
+
+A controller is anything with::
+
+    name: str
+    n_thrusters: int
+    diagnostic_names: tuple[str, ...]
+    reset() -> None
+    step(t, state, reference) -> (thrust_command (n,), diagnostics (len(diagnostic_names),))
+
+``state`` is ``[x, y, psi, u, v, r]`` measured at the sample instant ``t`` and ``reference`` the
+9-vector of :mod:`marine_ftc.reference`.  The command is held until the next sample.
+Parameters live in the constructor, learned state is cleared by ``reset`` (scikit-learn style).
+
+:class:`CompiledController` keeps parameters and state in flat float arrays and steps through a
+numba kernel selected by ``kind``; :func:`marine_ftc.simulate.simulate` then runs the whole loop
+compiled.  Any other object that satisfies the protocol runs through a Python loop.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+class CompiledController:
+    """A controller whose step is the numba kernel ``kind`` of :mod:`.dispatch`."""
+
+    kind: int = -1
+
+    def __init__(self, name: str, params: np.ndarray, state0: np.ndarray, n_thrusters: int,
+                 diagnostic_names: tuple[str, ...], config=None):
+        self.name = name
+        self.params = np.ascontiguousarray(params, dtype=np.float64)
+        self._state0 = np.ascontiguousarray(state0, dtype=np.float64)
+        self.n_thrusters = n_thrusters
+        self.diagnostic_names = tuple(diagnostic_names)
+        self.config = config
+        self.state = self._state0.copy()
+        self._cmd = np.zeros(n_thrusters)
+        self._diag = np.zeros(max(len(self.diagnostic_names), 1))
+
+    def reset(self) -> None:
+        self.state = self._state0.copy()
+
+    def initial_state(self) -> np.ndarray:
+        return self._state0.copy()
+
+    def step(self, t: float, state: np.ndarray, reference: np.ndarray):
+        from marine_ftc.controllers.dispatch import controller_step
+
+        controller_step(self.kind, self.params, self.state, float(t),
+                        np.ascontiguousarray(state, dtype=np.float64),
+                        np.ascontiguousarray(reference, dtype=np.float64), self._cmd, self._diag)
+        return self._cmd.copy(), self._diag[: len(self.diagnostic_names)].copy()
+
+
+def check_controller(controller, n_thrusters: int | None = None) -> None:
+    """Verify an object against the controller protocol (like Gymnasium's env checker).
+
+    Raises ``TypeError`` or ``ValueError`` naming what is wrong.
+    """
+    for attr in ("name", "n_thrusters", "diagnostic_names", "reset", "step"):
+        if not hasattr(controller, attr):
+            raise TypeError(f"controller lacks '{attr}'")
+    if n_thrusters is not None and controller.n_thrusters != n_thrusters:
+        raise ValueError(
+            f"controller drives {controller.n_thrusters} thrusters, the vehicle has {n_thrusters}")
+    controller.reset()
+    x = np.zeros(6)
+    ref = np.zeros(9)
+    out = controller.step(0.0, x, ref)
+    if not (isinstance(out, tuple) and len(out) == 2):
+        raise TypeError("step must return (thrust_command, diagnostics)")
+    cmd, diag = (np.asarray(o, dtype=float) for o in out)
+    if cmd.shape != (controller.n_thrusters,):
+        raise ValueError(f"command has shape {cmd.shape}, expected ({controller.n_thrusters},)")
+    if diag.shape != (len(controller.diagnostic_names),):
+        raise ValueError(
+            f"diagnostics have shape {diag.shape}, expected ({len(controller.diagnostic_names)},)")
+    if not all(math.isfinite(c) for c in cmd):
+        raise ValueError("command is not finite at rest")
+    controller.reset()

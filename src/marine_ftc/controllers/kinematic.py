@@ -1,0 +1,76 @@
+"""Kinematic virtual laws, paper Eqs. 2-8, shared by every controller.
+
+Pose errors (Eq. 2, ``e = pose - pose_d``; the heading error is wrapped to (-pi, pi]) and the
+desired body velocities::
+
+    u_d = (v sin psi + dx_d - k1 e1) / cos psi          (Eq. 5)
+    v_d = (dy_d - u sin psi - k3 e2) / cos psi          (Eq. 6)
+    r_d = dpsi_d - k5 e3                                (Eq. 7)
+
+so that ``dV/dt = -k1 e1^2 - k3 e2^2 - k5 e3^2 + Y_e^T u_p`` (Eq. 8) with
+``u_p = [e1 cos psi, e2 cos psi, e3]`` and ``Y_e = Y - Y_d`` (Eq. 2 convention).
+``|cos psi|`` is floored at ``cos_guard`` (the paper's laws are singular at psi = +-pi/2).
+The time derivative ``dY_d/dt`` is analytic; the unknown body accelerations it contains are
+taken from a backward difference of the measured velocity supplied by the caller.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+# layout of ``out``: e(3), Y_d(3), dY_d(3), u_p(3), Y_e(3)
+KIN_SIZE = 15
+
+
+@njit(cache=True)
+def wrap_angle(a: float) -> float:
+    """Wrap to (-pi, pi]."""
+    return a - 2.0 * np.pi * np.floor((a + np.pi) / (2.0 * np.pi))
+
+
+@njit(cache=True)
+def kinematic_law(
+    x: np.ndarray, ref: np.ndarray, k1: float, k3: float, k5: float, cos_guard: float,
+    acc: np.ndarray, out: np.ndarray,
+) -> None:
+    """Fill ``out`` (layout above) from state ``x``, reference row ``ref`` and accelerations."""
+    psi, u, v, r = x[2], x[3], x[4], x[5]
+    e1 = x[0] - ref[0]
+    e2 = x[1] - ref[1]
+    e3 = wrap_angle(psi - ref[2])
+    c_true = np.cos(psi)
+    s = np.sin(psi)
+    c = c_true
+    guarded = False
+    if abs(c) < cos_guard:
+        c = cos_guard if c >= 0.0 else -cos_guard
+        guarded = True
+    # Eq. 5-7
+    n1 = v * s + ref[3] - k1 * e1
+    n2 = ref[4] - u * s - k3 * e2
+    u_d = n1 / c
+    v_d = n2 / c
+    r_d = ref[5] - k5 * e3
+    # derivatives (chain rule); de = d(pose)/dt - d(pose_d)/dt
+    de1 = u * c_true - v * s - ref[3]
+    de2 = u * s + v * c_true - ref[4]
+    de3 = r - ref[5]
+    dn1 = acc[1] * s + v * c_true * r + ref[6] - k1 * de1
+    dn2 = ref[7] - acc[0] * s - u * c_true * r - k3 * de2
+    dinv = 0.0 if guarded else s * r / (c * c)  # d(1/cos psi)/dt
+    out[0] = e1
+    out[1] = e2
+    out[2] = e3
+    out[3] = u_d
+    out[4] = v_d
+    out[5] = r_d
+    out[6] = dn1 / c + n1 * dinv
+    out[7] = dn2 / c + n2 * dinv
+    out[8] = ref[8] - k5 * de3
+    out[9] = e1 * c_true
+    out[10] = e2 * c_true
+    out[11] = e3
+    out[12] = u - u_d
+    out[13] = v - v_d
+    out[14] = r - r_d

@@ -1,0 +1,60 @@
+"""Thruster configuration (paper Eq. 12), saturation and allocation.
+
+``tau = G U`` with ``tau = [tau_u, tau_v, tau_r]`` (the paper's "tau_v, tau_v" is a typo) and
+``U`` the applied thrust of each thruster (N).  Any number of thrusters works: ``G`` is 3 x n.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+_A = 0.5 * np.sqrt(2.0)
+_B = 0.4 * np.sqrt(2.0)
+
+#: The salvage robot's configuration matrix, Eq. 12.
+PAPER_G = np.array(
+    [
+        [_A, _A, -_A, -_A],
+        [_A, -_A, _A, -_A],
+        [_B, -_B, -_B, _B],
+    ]
+)
+
+#: Per-thruster saturation of the paper, theta_max = 1000 N.
+PAPER_THETA_MAX = 1000.0
+
+
+@njit(cache=True)
+def saturate(cmd: np.ndarray, theta_max: np.ndarray, out: np.ndarray) -> None:
+    """Clip each thruster command to [-theta_max_i, theta_max_i] (N)."""
+    for i in range(cmd.shape[0]):
+        c = cmd[i]
+        lim = theta_max[i]
+        if c > lim:
+            c = lim
+        elif c < -lim:
+            c = -lim
+        out[i] = c
+
+
+@njit(cache=True)
+def generalized_force(G: np.ndarray, U: np.ndarray, out: np.ndarray) -> None:
+    """tau = G U (Eq. 12)."""
+    for a in range(3):
+        acc = 0.0
+        for i in range(U.shape[0]):
+            acc += G[a, i] * U[i]
+        out[a] = acc
+
+
+@njit(cache=True)
+def allocate(Gpinv: np.ndarray, tau: np.ndarray, out: np.ndarray) -> None:
+    """Pseudo-inverse allocation U = G^+ tau (minimum 2-norm thrust for the demanded force)."""
+    for i in range(Gpinv.shape[0]):
+        out[i] = Gpinv[i, 0] * tau[0] + Gpinv[i, 1] * tau[1] + Gpinv[i, 2] * tau[2]
+
+
+def pseudo_inverse(G: np.ndarray) -> np.ndarray:
+    """Moore-Penrose pseudo-inverse G^+ (n x 3)."""
+    return np.ascontiguousarray(np.linalg.pinv(np.asarray(G, dtype=np.float64)))

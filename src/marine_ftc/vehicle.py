@@ -1,0 +1,72 @@
+"""The 3-DOF surge-sway-yaw model of the salvage robot (paper Eq. 1, matrix form Eq. 14).
+
+State ``x = [x, y, psi, u, v, r]`` (m, m, rad, m/s, m/s, rad/s).  Parameters are packed in a
+flat array (layout :data:`PLANT_FIELDS`) so that the numba kernels take no Python objects.
+
+Eq. 1, with the Fossen sign convention (hydrodynamic derivatives negative)::
+
+    m11 du/dt = tau_u + tau_wu - F_u,   F_u = -m22 v r          - (X_u + X_|u|u |u|) u
+    m22 dv/dt = tau_v + tau_wv - F_v,   F_v =  m11 u r          - (Y_v + Y_|v|v |v|) v
+    m33 dr/dt = tau_r + tau_wr - F_r,   F_r = (m22 - m11) u v   - (N_r + N_|r|r |r|) r
+
+(``m - Y_vdot = m22``, ``m - X_udot = m11`` and ``X_udot - Y_vdot = m22 - m11``.)
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+#: Order of the packed plant parameter array.
+PLANT_FIELDS = ("m11", "m22", "m33", "X_u", "X_uu", "Y_v", "Y_vv", "N_r", "N_rr")
+STATE_NAMES = ("x", "y", "psi", "u", "v", "r")
+STATE_UNITS = ("m", "m", "rad", "m/s", "m/s", "rad/s")
+
+
+@njit(cache=True)
+def hydrodynamic_forces(u: float, v: float, r: float, p: np.ndarray, out: np.ndarray) -> None:
+    """f(x) = [F_u, F_v, F_r] of Eq. 1 / Eq. 14 (Coriolis, added mass and damping), N and N*m."""
+    m11, m22 = p[0], p[1]
+    out[0] = -m22 * v * r - (p[3] + p[4] * abs(u)) * u
+    out[1] = m11 * u * r - (p[5] + p[6] * abs(v)) * v
+    out[2] = (m22 - m11) * u * v - (p[7] + p[8] * abs(r)) * r
+
+
+@njit(cache=True)
+def plant_derivative(
+    x: np.ndarray, tau: np.ndarray, d: np.ndarray, p: np.ndarray, f: np.ndarray, out: np.ndarray
+) -> None:
+    """dx/dt of Eq. 1 for generalized force ``tau`` and disturbance ``d`` (both N, N, N*m).
+
+    ``f`` is a 3-element scratch array.
+    """
+    psi, u, v, r = x[2], x[3], x[4], x[5]
+    c = np.cos(psi)
+    s = np.sin(psi)
+    hydrodynamic_forces(u, v, r, p, f)
+    out[0] = u * c - v * s
+    out[1] = u * s + v * c
+    out[2] = r
+    out[3] = (tau[0] + d[0] - f[0]) / p[0]
+    out[4] = (tau[1] + d[1] - f[1]) / p[1]
+    out[5] = (tau[2] + d[2] - f[2]) / p[2]
+
+
+def pack_plant(m11, m22, m33, X_u, X_uu, Y_v, Y_vv, N_r, N_rr) -> np.ndarray:
+    """Pack the hydrodynamic parameters in :data:`PLANT_FIELDS` order."""
+    return np.array([m11, m22, m33, X_u, X_uu, Y_v, Y_vv, N_r, N_rr], dtype=np.float64)
+
+
+def mass_matrix(plant: np.ndarray) -> np.ndarray:
+    """M = diag(m11, m22, m33) of Eq. 14."""
+    return np.diag(plant[:3]).astype(np.float64)
+
+
+def hydrodynamic_forces_vec(u, v, r, plant: np.ndarray) -> np.ndarray:
+    """Vectorised f(x) for arrays of velocities; returns shape (..., 3). For analysis code."""
+    u, v, r = np.asarray(u, float), np.asarray(v, float), np.asarray(r, float)
+    m11, m22 = plant[0], plant[1]
+    fu = -m22 * v * r - (plant[3] + plant[4] * np.abs(u)) * u
+    fv = m11 * u * r - (plant[5] + plant[6] * np.abs(v)) * v
+    fr = (m22 - m11) * u * v - (plant[7] + plant[8] * np.abs(r)) * r
+    return np.stack([fu, fv, fr], axis=-1)
