@@ -15,7 +15,9 @@ from pathlib import Path
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
+from marine_ftc.controllers.aofc import AOFCConfig
 from marine_ftc.controllers.baseline import BaselineConfig
+from marine_ftc.controllers.pefc import PEFCConfig
 from marine_ftc.errors import ConfigError
 from marine_ftc.faults import Fault, LossOfEffectiveness, PoorContact, Stuck, compile_faults, paper_faults
 from marine_ftc.reference import Circle, Lawnmower, Line, Reference, Station, Trapezoid
@@ -138,6 +140,8 @@ class ControllerConfig(BaseModel):
     variant: str | None = Field(default=None, description="controller variant (pefc: printed|repaired)")
     kinematic: KinematicConfig = KinematicConfig()
     baseline: BaselineConfig = BaselineConfig()
+    pefc: PEFCConfig = PEFCConfig()
+    aofc: AOFCConfig = AOFCConfig()
 
 
 class Scenario(BaseModel):
