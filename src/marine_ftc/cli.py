@@ -17,6 +17,8 @@ app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_
                   help="Simulate and evaluate fault-tolerant control of over-actuated underwater vehicles.")
 scenario_app = typer.Typer(no_args_is_help=True, help="Built-in scenarios: list and export.")
 app.add_typer(scenario_app, name="scenario")
+from marine_ftc.cli_campaign import campaign_app  # noqa: E402  (the campaign sub-app, issue 4)
+app.add_typer(campaign_app, name="campaign")
 
 
 def _fail(exc: MarineFTCError) -> None:

@@ -203,10 +203,14 @@ def apply_faults(
         out[i] = zeta[i] * command[i] + chi[i] * theta_s[i]
 
 
-def paper_faults():
-    """The fault scenario of the paper's Section 5 (Figure 5)."""
+def paper_faults(hold: float = 0.01):
+    """The fault scenario of the paper's Section 5 (Figure 5).
+
+    The paper does not say how often the poor-contact factor is redrawn; we redraw it every
+    controller sample (``hold = 0.01`` s, a flickering contact), see docs/interpretation.md.
+    """
     return [
-        PoorContact(thruster=1, start=0.0, lo=0.0, hi=1.0, hold=1.0),
+        PoorContact(thruster=1, start=0.0, lo=0.0, hi=1.0, hold=hold),
         LossOfEffectiveness(thruster=2, start=2.0, zeta=0.5),
         Stuck(thruster=3, start=40.0, bias=50.0),
     ]

@@ -281,6 +281,10 @@ def _six_thrusters() -> Scenario:
 
 BUILTINS = {
     "paper": lambda: _paper(),
+    "paper-slow-contact": lambda: _paper(
+        name="paper-slow-contact", faults=paper_faults(hold=1.0),
+        description="the paper's scenario with T1's poor-contact factor held 1 s per draw "
+        "(long stretches below 0.2: tracking is physically impossible at times)"),
     "paper-fault-free": lambda: _paper(name="paper-fault-free", faults=[],
                                        description="the paper's trajectory and current, no faults"),
     "calm": lambda: _paper(name="calm", faults=[], disturbance=DisturbanceConfig(enabled=False),

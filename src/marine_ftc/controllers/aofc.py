@@ -1,18 +1,217 @@
-"""AOFC baseline (placeholder being written; see issue 5). KIND = 2."""
+"""AOFC: the paper's baseline, "traditional adaptive overdrive fault-tolerant control" (Hao 2020).
+
+A **reconstruction**, not Hao et al.'s published law (only the abstract of Hao, Zhang, Yue & Li,
+IJCAS 18(3), 2020 is available; see ``docs/aofc.md`` and ``research/paper_refs.md`` section 2).
+It keeps the structure that abstract describes -- a linear sliding surface, allocation through
+the configuration matrix (full-rank decomposition ``M^-1 G = B_v N`` with ``B_v = M^-1``,
+``N = G``) and an adaptive unit-vector term whose gain learns the unknown bound of the lumped
+fault + disturbance term, with no fault detection -- on this plant, with the kinematic loop
+every controller shares (Eqs. 2, 5-7).  No neural network, no projection, no event trigger:
+it updates at every sample.
+
+Per sample, with ``Y_e = Y - Y_d`` (Eq. 2 convention, :func:`.kinematic.kinematic_law`)::
+
+    s       = Y_e                                           sliding variable (m/s, m/s, rad/s)
+    tau_n   = M (dY_d/dt - K s) - u_p [+ f_hat(Y)]          nominal generalized force
+    phi     = [1, |Y|, |Y|^2, |tau_n|]                      regressor of the uncertainty bound
+    kappa   = k_hat . phi                                   estimated bound of |Delta| (N)
+    theta   = sat( G^+ tau_n - (kappa / rho0) G^T s / (|s| + eps) )
+    dk_hat_j/dt = gamma_j (|s| phi_j - sigma_j k_hat_j)     sigma-modification, k_hat(0) = k0
+
+The lumped uncertainty ``Delta = G chi theta_s + d - f(x) [+ f_hat] - G (I - zeta) G^+ tau_n``
+is assumed to satisfy ``|Delta| <= k^T phi``.  With
+``V = V_kin + 1/2 s^T M s + sum_j (k_j - k_hat_j)^2 / (2 gamma_j)`` and
+``rho0 <= lambda_min(G zeta G^T)`` this gives uniform ultimate boundedness (the sigma terms
+and the boundary layer ``eps`` set the residual set).  The kernel is scalar loops; its only
+scratch space lives at the end of the state array, so a step allocates nothing.
+"""
 
 from __future__ import annotations
 
+import math
+
+import numpy as np
 from numba import njit
-from pydantic import BaseModel, ConfigDict
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from marine_ftc.controllers.base import CompiledController
+from marine_ftc.controllers.common import ControlContext, gmat, gpinv, header_size, pack_header
+from marine_ftc.controllers.kinematic import KIN_SIZE, kinematic_law
+from marine_ftc.vehicle import hydrodynamic_forces
 
 KIND = 2
+N_REGRESSORS = 4
+DIAGNOSTICS = ("k_hat_0", "k_hat_1", "k_hat_2", "k_hat_3", "kappa_hat", "s_norm",
+               "tau_u", "tau_v", "tau_r")
+
+# state layout: [0:3] previous velocity, [3] initialised flag, [4:8] k_hat,
+# then scratch (not state): kinematic outputs, accelerations, f_hat, tau_n
+_S_KHAT = 4
+_S_KIN = 8
+_S_ACC = _S_KIN + KIN_SIZE
+_S_F = _S_ACC + 3
+_S_TAU = _S_F + 3
+_S_SIZE = _S_TAU + 3
+
+# parameter layout after the shared header (offsets from header_size(n))
+_P_KS = 0  # 3: K = diag(k_s)
+_P_RHO0 = 3
+_P_EPS = 4
+_P_GAMMA = 5  # 4
+_P_SIGMA = 9  # 4
+_P_MODEL = 13
+_P_SIZE = 14
 
 
 class AOFCConfig(BaseModel):
+    """Gains of the AOFC reconstruction (adaptive unit-vector sliding-mode FTC, Hao et al. 2020)."""
+
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+    surface_gain: tuple[float, float, float] = Field(
+        default=(2.0, 2.0, 4.0),
+        description="K = diag(k_s): reaching rate of the linear surface s = Y - Y_d, 1/s "
+        "(surge, sway, yaw)")
+    rho0: float = Field(
+        default=0.5, gt=0,
+        description="rho0, lower bound assumed for lambda_min(G zeta G^T) over the admissible "
+        "fault patterns, 1 (the robust term is divided by it)")
+    boundary_layer: float = Field(
+        default=0.05, gt=0,
+        description="eps, boundary layer of the unit vector s/(|s| + eps), m/s (mixed m/s, rad/s)")
+    adaptation_rate: tuple[float, float, float, float] = Field(
+        default=(200.0, 200.0, 100.0, 0.5),
+        description="gamma_j, learning rates of k_hat_j for the regressor [1, |Y|, |Y|^2, "
+        "|tau_n|]; units N/(m/s)/s * (regressor unit)^-2, i.e. k_hat_j in N/(regressor unit)")
+    leakage: tuple[float, float, float, float] = Field(
+        default=(0.05, 0.05, 0.05, 0.05),
+        description="sigma_j, sigma-modification leakage of k_hat_j, m/s (same units as |s|)")
+    initial_gain: tuple[float, float, float, float] = Field(
+        default=(0.0, 0.0, 0.0, 0.0),
+        description="k_hat_j(0); N, N/(m/s), N/(m/s)^2 and 1 (dimensionless) respectively")
+    model_compensation: bool = Field(
+        default=True,
+        description="add the nominal hydrodynamic forces f_hat(Y) to tau_n (Hao's design is "
+        "model-based: the linear ship model is known)")
+
+    @model_validator(mode="after")
+    def _signs(self):
+        for name in ("surface_gain", "adaptation_rate"):
+            for j, g in enumerate(getattr(self, name)):
+                if g <= 0:
+                    raise ValueError(f"{name}[{j}] must be > 0")
+        for name in ("leakage", "initial_gain"):
+            for j, g in enumerate(getattr(self, name)):
+                if g < 0:
+                    raise ValueError(f"{name}[{j}] must be >= 0")
+        return self
+
+
+class AOFCController(CompiledController):
+    """The AOFC reconstruction as a compiled controller (kernel :func:`aofc_step`)."""
+
+    kind = KIND
+
+    def __init__(self, cfg: AOFCConfig, ctx: ControlContext):
+        ts = ctx.sample_time
+        for j, (g, sg) in enumerate(zip(cfg.adaptation_rate, cfg.leakage, strict=True)):
+            if g * sg * ts >= 1.0:
+                raise ValueError(f"adaptation_rate[{j}] * leakage[{j}] * sample_time = "
+                                 f"{g * sg * ts:.3g} >= 1: the Euler-discretised leakage "
+                                 "would overshoot")
+        p = np.concatenate([
+            pack_header(ctx),
+            np.asarray(cfg.surface_gain, float),
+            [cfg.rho0, cfg.boundary_layer],
+            np.asarray(cfg.adaptation_rate, float),
+            np.asarray(cfg.leakage, float),
+            [1.0 if cfg.model_compensation else 0.0],
+        ])
+        assert p.size == header_size(ctx.n_thrusters) + _P_SIZE
+        s0 = np.zeros(_S_SIZE)
+        s0[_S_KHAT:_S_KHAT + N_REGRESSORS] = cfg.initial_gain
+        super().__init__("aofc", p, s0, ctx.n_thrusters, DIAGNOSTICS, cfg)
 
 
 @njit(cache=True)
 def aofc_step(p, s, t, x, ref, cmd, diag):
-    for i in range(cmd.shape[0]):
-        cmd[i] = 0.0
+    """One AOFC sample: fill ``cmd`` (n, saturated) and ``diag`` (DIAGNOSTICS); update ``s``."""
+    n = int(p[0])
+    ts = p[1]
+    H = header_size(n)
+    plant = p[6:15]
+    acc = s[_S_ACC:_S_ACC + 3]
+    kin = s[_S_KIN:_S_KIN + KIN_SIZE]
+    f = s[_S_F:_S_F + 3]
+    tau = s[_S_TAU:_S_TAU + 3]
+    # body accelerations for dY_d/dt: backward difference of the measured velocity
+    for a in range(3):
+        acc[a] = (x[3 + a] - s[a]) / ts if s[3] > 0.0 else 0.0
+        s[a] = x[3 + a]
+    s[3] = 1.0
+    kinematic_law(x, ref, p[2], p[3], p[4], p[5], acc, kin)  # Eqs. 2, 5-7
+    if p[H + _P_MODEL] > 0.0:
+        hydrodynamic_forces(x[3], x[4], x[5], plant, f)
+    else:
+        f[0] = 0.0
+        f[1] = 0.0
+        f[2] = 0.0
+    # nominal force; s = Y_e = kin[12:15]; -u_p cancels the kinematic cross term of Eq. 8
+    s2 = 0.0
+    y2 = x[3] * x[3] + x[4] * x[4] + x[5] * x[5]
+    for a in range(3):
+        sa = kin[12 + a]
+        s2 += sa * sa
+        tau[a] = plant[a] * (kin[6 + a] - p[H + _P_KS + a] * sa) - kin[9 + a] + f[a]
+    s_norm = math.sqrt(s2)
+    y_norm = math.sqrt(y2)
+    # regressor phi = [1, |Y|, |Y|^2, |tau_n|] and the estimated bound kappa = k_hat . phi
+    phi0 = 1.0
+    phi1 = y_norm
+    phi2 = y2
+    kh = s[_S_KHAT:_S_KHAT + N_REGRESSORS]
+    # nominal allocation G^+ tau_n into cmd; phi3 = |sat(G^+ tau_n)| / |theta_max|: the multiplicative
+    # faults can only remove thrust that the saturated thrusters could have delivered
+    phi3 = 0.0
+    tm2 = 0.0
+    for i in range(n):
+        tm2 += p[15 + i] * p[15 + i]
+        c = 0.0
+        for a in range(3):
+            c += gpinv(p, n, i, a) * tau[a]
+        cmd[i] = c
+        lim = p[15 + i]
+        c = min(max(c, -lim), lim)
+        phi3 += c * c
+    phi3 = math.sqrt(phi3 / tm2)
+    kappa = kh[0] * phi0 + kh[1] * phi1 + kh[2] * phi2 + kh[3] * phi3
+    gain = kappa / (p[H + _P_RHO0] * (s_norm + p[H + _P_EPS]))
+    for i in range(n):
+        r = 0.0
+        for a in range(3):
+            r += gmat(p, n, a, i) * kin[12 + a]
+        lim = p[15 + i]
+        cmd[i] = min(max(cmd[i] - gain * r, -lim), lim)
+    # sigma-modified adaptive laws, Euler over the sample (gamma sigma Ts < 1 is checked)
+    for j in range(N_REGRESSORS):
+        ph = phi0 if j == 0 else (phi1 if j == 1 else (phi2 if j == 2 else phi3))
+        g = p[H + _P_GAMMA + j]
+        kh[j] += ts * g * (s_norm * ph - p[H + _P_SIGMA + j] * kh[j])
+    for j in range(N_REGRESSORS):
+        diag[j] = kh[j]
+    diag[4] = kappa
+    diag[5] = s_norm
+    for a in range(3):
+        diag[6 + a] = tau[a]
+
+
+def _build(cfg: AOFCConfig, ctx: ControlContext, variant: str | None) -> AOFCController:
+    if variant not in (None, "default"):
+        raise ValueError(f"controller 'aofc' has no variant '{variant}'")
+    return AOFCController(cfg, ctx)
+
+
+from marine_ftc.controllers import register  # noqa: E402  (registry lives in the package)
+
+register("aofc", "aofc", _build,
+         "AOFC reconstruction (Hao 2020): sliding surface + G^+ allocation + sigma-modified "
+         "adaptive unit-vector term; every sample")

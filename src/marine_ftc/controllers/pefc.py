@@ -1,18 +1,415 @@
-"""PEFC / PFC (placeholder being written; see issue 3). KIND = 1."""
+"""PEFC and PFC: the paper's controller (Eqs. 5-7, 15-24, 34-48), as printed and as repaired.
+
+Data flow of one sample (``DESIGN.md``)::
+
+    kinematic laws (Eqs. 5-7) -> observer sample: Delta = Y - Y_hat, Levant derivative (Lemma 1)
+    -> RBF/MLP phi(z), Theta_hat (Eqs. 40, 46) -> fault factors zeta_hat (Eq. 45)
+    -> control law L (Eq. 44) -> event trigger (Eqs. 47-48) -> projection P (Eq. 15)
+    -> command; observer propagated over the sample with the applied input (Eqs. 21-24)
+
+``variant = "printed"`` uses the equations exactly as printed (with the unavoidable readings of
+typos listed in docs/interpretation.md); ``"repaired"`` (default) applies each repair whose
+switch in ``[controller.pefc.repairs]`` is on.  PFC is PEFC with the trigger off.
+
+The repaired control law, with ``Y_e = Y - Y_d`` (Eq. 2), in the force domain::
+
+    tau   = M (dY_d/dt - D_hat - a Theta_hat phi^2 Y_e) - delta Y_e - u_p
+    theta = diag(1/(sigma theta_max)) G^+ tau - diag(1/sigma) G^+ G zeta_hat      (Eq. 44)
+    command = P(theta_held)                                                       (Eq. 15)
+"""
 
 from __future__ import annotations
 
+from typing import Literal
+
+import numpy as np
 from numba import njit
-from pydantic import BaseModel, ConfigDict
+from pydantic import BaseModel, ConfigDict, Field
+
+from marine_ftc.controllers.base import CompiledController
+from marine_ftc.controllers.common import ControlContext, gmat, gpinv, header_size, pack_header
+from marine_ftc.controllers.kinematic import KIN_SIZE, kinematic_law
+from marine_ftc.controllers.observer import levant_step, levant_step_implicit, tsmo_propagate
+from marine_ftc.controllers.projection import log_projection, log_projection_inverse
+from marine_ftc.controllers.rbf import grid_centers, mlp_rate, rbf_phi
+from marine_ftc.controllers.trigger import trigger_update
+from marine_ftc.vehicle import hydrodynamic_forces
 
 KIND = 1
+_cfg = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+Triple = tuple[float, float, float]
+
+
+class ObserverConfig(BaseModel):
+    """Terminal sliding-mode observer (paper's observer table) and its differentiator."""
+
+    model_config = _cfg
+    b: Triple = Field(default=(1.13, 1.52, 1.52), description="E = diag(b_1..b_3), Eq. 22")
+    epsilon: Triple = Field(default=(100.0, 112.0, 120.0), description="eps_i, Eq. 23")
+    gamma: Triple = Field(default=(0.2, 0.8, 0.8), description="switching gains gamma_i, Eq. 23")
+    eta: float = Field(default=1.36, gt=1.0, lt=2.0, description="exponent, 1 < eta < 2 (Eq. 22)")
+    zeta: float = Field(default=0.1, gt=0, description="H_hat adaptation rate (table's zeta), Eq. 24")
+    substeps: int = Field(default=10, ge=1, le=1000, description="observer sub-steps per sample (repair)")
+    differentiator_L: float = Field(default=5.0, gt=0, description="Levant: bound on |d2 Delta/dt2|")
+    differentiator_lambda1: float = Field(default=1.5, gt=0, description="Levant sqrt gain factor")
+    differentiator_lambda0: float = Field(default=1.1, gt=0, description="Levant sign gain factor")
+    differentiator_discretization: Literal["implicit", "explicit"] = Field(
+        default="implicit", description="implicit Euler is chattering-free at the sample rate")
+    filter_time_constant: float = Field(default=0.1, gt=0, description="R14: s")
+    h_leakage: float = Field(default=1.0, ge=0, description="R13: H_hat leakage, 1/s")
+    h_max: float = Field(default=0.5, gt=0, description="R13: cap on H_hat, m/s^2")
+    d_hat_limit: Triple = Field(default=(1.5, 1.5, 2.0), description="R10 clamp on |D_hat|, m/s^2, rad/s^2")
+
+
+class RBFConfig(BaseModel):
+    """Gaussian RBF nodes on the body velocity (a grid of the per-axis centre lists)."""
+
+    model_config = _cfg
+    centers_u: list[float] = Field(default=[-1.0, 0.0, 1.0, 2.0], min_length=1, description="m/s")
+    centers_v: list[float] = Field(default=[-1.0, 0.0, 1.0], min_length=1, description="m/s")
+    centers_r: list[float] = Field(default=[-0.5, 0.0, 0.5], min_length=1, description="rad/s")
+    width: float = Field(default=1.0, gt=0, description="Gaussian width")
+
+
+class TriggerConfig(BaseModel):
+    """Event trigger (Eqs. 47-48): fire when |L - theta_held| >= d |ref| + m."""
+
+    model_config = _cfg
+    enabled: bool = Field(default=True, description="false: PFC (update at every sample)")
+    d: float = Field(default=0.3, ge=0, description="relative threshold")
+    m: float = Field(default=0.1, ge=0, description="absolute threshold, virtual-input units")
+    mode: Literal["per_thruster", "vector"] = "per_thruster"
+    relative_to: Literal["law", "held"] = Field(default="law", description="|ref| = |L| or |theta_held|")
+
+
+class RepairsConfig(BaseModel):
+    """Each repair of the printed equations, an independent switch (docs/interpretation.md)."""
+
+    model_config = _cfg
+    up_sign: bool = Field(default=True, description="R1: -u_p in Eq. 44 (cancels Eq. 8's cross term)")
+    delta_force_domain: bool = Field(default=True, description="R2: delta is a force gain (outside M)")
+    leakage_sign: bool = Field(default=True, description="R3: -psi zeta_hat, -chi Theta_hat in Eqs. 45-46")
+    fault_drive_sign: bool = Field(default=True, description="R4: positive driving term in Eq. 45")
+    zeta_hat_bounds: bool = Field(default=True, description="R5: project zeta_hat onto [0, 1]")
+    robust_term_sign: bool = Field(default=True, description="R6: a Theta phi^2 Y_e, signed (Eq. 44)")
+    observer_applied_input: bool = Field(default=True, description="R7: observer sees sat(P(theta_held))")
+    observer_lumped_f: bool = Field(default=True, description="R8: no -F(x) in Eq. 21 (as Eq. 19)")
+    observer_substeps: bool = Field(default=True, description="R9: predictive observer sub-steps")
+    observer_antiwindup: bool = Field(default=True, description="R10: clamp |D_hat| to observer.d_hat_limit")
+    virtual_input_clip: bool = Field(default=True, description="R11: clip theta to +-P^-1(theta_max)")
+    compensation_filter: bool = Field(
+        default=True, description="R14: low-pass D_hat before the control law uses it")
+    observer_h_bound: bool = Field(default=True, description="R13: leakage and cap on H_hat (Eq. 24)")
+    exact_projection_inverse: bool = Field(
+        default=True, description="R12: theta = P^-1(demanded thrust), not demanded/(sigma theta_max)")
 
 
 class PEFCConfig(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+    """PEFC gains (paper's controller table) and options."""
+
+    model_config = _cfg
+    delta: Triple = Field(default=(12000.0, 10000.0, 16000.0), description="delta_1..3, Eq. 44")
+    sigma: float | list[float] = Field(default=0.1, description="sigma_i (per thruster), Eqs. 17, 44")
+    a: Triple = Field(default=(0.005, 0.0005, 0.05), description="MLP gains a_i, Eqs. 42, 46")
+    chi: Triple = Field(default=(0.02, 0.02, 0.02), description="Theta_hat leakage chi_i, Eq. 46")
+    gamma: float | list[float] = Field(default=[10.0, 150.0, 20.0, 100.0],
+                                       description="zeta_hat rates gamma_i ('y_i'), Eq. 45")
+    psi: float | list[float] = Field(default=0.01, description="zeta_hat leakage psi_i, Eq. 45")
+    zeta_hat0: float = Field(default=1.0, ge=0, le=1, description="initial zeta_hat (healthy)")
+    theta_hat0: float = Field(default=0.0, ge=0, description="initial Theta_hat")
+    fault_compensation: bool = Field(default=True, description="keep the -G+ G zeta_hat / sigma term")
+    observer: ObserverConfig = ObserverConfig()
+    rbf: RBFConfig = RBFConfig()
+    trigger: TriggerConfig = TriggerConfig()
+    repairs: RepairsConfig = RepairsConfig()
+
+
+# --- parameter layout after the shared header (offsets from H) -----------------------------
+_B, _EPS, _GAM, _ETA, _ZO, _NSUB, _LD, _L1, _L0 = 0, 3, 6, 9, 10, 11, 12, 13, 14
+_DELTA, _A, _CHI = 15, 18, 21
+_TEN, _TD, _TM, _TVEC, _THELD = 24, 25, 26, 27, 28
+_SW = 29  # 14 repair switches + fault_compensation
+_DLIM = 44
+_DIMP = 47
+_HLEAK, _HMAX, _TF = 48, 49, 50
+_NC, _WIDTH, _CENT = 51, 52, 53
+# per-thruster blocks follow the centres: sigma, gamma, psi
+
+
+def _per_thruster(value, n: int, name: str) -> np.ndarray:
+    arr = np.full(n, float(value)) if isinstance(value, float | int) else np.asarray(value, float)
+    if arr.shape != (n,):
+        raise ValueError(f"{name} has {arr.size} entries for {n} thrusters")
+    if np.any(arr <= 0):
+        raise ValueError(f"{name} must be > 0")
+    return arr
+
+
+def printed_config(cfg: PEFCConfig) -> PEFCConfig:
+    """The printed variant: every repair off, observer one step per sample, trigger literal."""
+    off = RepairsConfig(**{k: False for k in RepairsConfig.model_fields})
+    trig = cfg.trigger.model_copy(update=dict(d=1.0, m=0.0, relative_to="held"))
+    if not cfg.trigger.enabled:
+        trig = cfg.trigger
+    return cfg.model_copy(update=dict(repairs=off, trigger=trig))
+
+
+def diagnostic_names(n: int) -> tuple[str, ...]:
+    return (("D_hat_u", "D_hat_v", "D_hat_r", "H_hat", "Theta_hat_1", "Theta_hat_2",
+             "Theta_hat_3", "phi", "n_events")
+            + tuple(f"zeta_hat_{i + 1}" for i in range(n))
+            + tuple(f"theta_virtual_{i + 1}" for i in range(n))
+            + tuple(f"law_{i + 1}" for i in range(n))
+            + tuple(f"event_{i + 1}" for i in range(n)))
+
+
+class PEFCController(CompiledController):
+    kind = KIND
+
+    def __init__(self, cfg: PEFCConfig, ctx: ControlContext, name: str = "pefc",
+                 variant: str = "repaired"):
+        n = ctx.n_thrusters
+        if variant == "printed":
+            cfg = printed_config(cfg)
+        elif variant != "repaired":
+            raise ValueError(f"unknown variant '{variant}' (printed|repaired)")
+        o, r, t, rp = cfg.observer, cfg.rbf, cfg.trigger, cfg.repairs
+        centers = grid_centers(r.centers_u, r.centers_v, r.centers_r)
+        sw = [rp.up_sign, rp.delta_force_domain, rp.leakage_sign, rp.fault_drive_sign,
+              rp.zeta_hat_bounds, rp.robust_term_sign, rp.observer_applied_input,
+              rp.observer_lumped_f, rp.observer_substeps, rp.observer_antiwindup,
+              rp.virtual_input_clip, rp.exact_projection_inverse, rp.observer_h_bound,
+              rp.compensation_filter, cfg.fault_compensation]
+        own = np.concatenate([
+            o.b, o.epsilon, o.gamma,
+            [o.eta, o.zeta, float(o.substeps if rp.observer_substeps else 1), o.differentiator_L,
+             o.differentiator_lambda1, o.differentiator_lambda0],
+            cfg.delta, cfg.a, cfg.chi,
+            [1.0 if t.enabled else 0.0, t.d, t.m, 1.0 if t.mode == "vector" else 0.0,
+             1.0 if t.relative_to == "held" else 0.0],
+            [1.0 if s else 0.0 for s in sw],
+            o.d_hat_limit,
+            [1.0 if o.differentiator_discretization == "implicit" else 0.0],
+            [o.h_leakage if rp.observer_h_bound else 0.0, o.h_max if rp.observer_h_bound else np.inf,
+             o.filter_time_constant],
+            [float(centers.shape[0]), r.width], centers.ravel(),
+            _per_thruster(cfg.sigma, n, "sigma"), _per_thruster(cfg.gamma, n, "gamma"),
+            _per_thruster(cfg.psi, n, "psi"),
+        ])
+        for name_, arr in (("observer.b", o.b), ("observer.epsilon", o.epsilon),
+                           ("observer.gamma", o.gamma), ("delta", cfg.delta), ("a", cfg.a),
+                           ("chi", cfg.chi)):
+            if any(x <= 0 for x in arr):
+                raise ValueError(f"{name_} must be > 0")
+        p = np.concatenate([pack_header(ctx), own])
+        s0 = np.zeros(STATE_BASE + 3 * n)
+        s0[_S_THETA:_S_THETA + 3] = cfg.theta_hat0
+        s0[STATE_BASE:STATE_BASE + n] = cfg.zeta_hat0
+        super().__init__(name, p, s0, n, diagnostic_names(n), cfg)
+        self.variant = variant
+
+
+# --- state layout ----------------------------------------------------------------------------
+_S_PREV, _S_INIT, _S_YHAT, _S_DHAT, _S_H, _S_Z0, _S_Z1, _S_THETA = 0, 3, 4, 7, 10, 11, 14, 17
+_S_DMEAN = 20  # mean D_hat over the previous sample
+_S_DFILT = 23  # low-passed D_hat used by the control law (R14)
+STATE_BASE = 26  # then zeta_hat (n), theta_held (n), applied command (n)
 
 
 @njit(cache=True)
 def pefc_step(p, s, t, x, ref, cmd, diag):
-    for i in range(cmd.shape[0]):
-        cmd[i] = 0.0
+    n = int(p[0])
+    ts = p[1]
+    H = header_size(n)
+    plant = p[6:15]
+    q = p[H:]
+    nc = int(q[_NC])
+    centers = q[_CENT:_CENT + 3 * nc].reshape((nc, 3))
+    off = _CENT + 3 * nc
+    sigma = q[off:off + n]
+    gam = q[off + n:off + 2 * n]
+    psi_l = q[off + 2 * n:off + 3 * n]
+    sw_up, sw_force, sw_leak, sw_drive = q[_SW], q[_SW + 1], q[_SW + 2], q[_SW + 3]
+    sw_bounds, sw_robust, sw_applied, sw_lumped = q[_SW + 4], q[_SW + 5], q[_SW + 6], q[_SW + 7]
+    sw_pred, sw_aw, sw_clip, sw_inv = q[_SW + 8], q[_SW + 9], q[_SW + 10], q[_SW + 11]
+    sw_filt, fault_comp = q[_SW + 13], q[_SW + 14]
+    zeta_hat = s[STATE_BASE:STATE_BASE + n]
+    held = s[STATE_BASE + n:STATE_BASE + 2 * n]
+    applied = s[STATE_BASE + 2 * n:STATE_BASE + 3 * n]
+    first = s[_S_INIT] == 0.0
+
+    # 1. kinematic laws (Eqs. 5-7), accelerations by backward difference
+    acc = np.zeros(3)
+    if not first:
+        for a in range(3):
+            acc[a] = (x[3 + a] - s[_S_PREV + a]) / ts
+    kin = np.zeros(KIN_SIZE)
+    kinematic_law(x, ref, p[2], p[3], p[4], p[5], acc, kin)
+    if first:
+        for a in range(3):
+            s[_S_YHAT + a] = x[3 + a]  # observer starts on the measurement
+            s[_S_Z0 + a] = 0.0
+    for a in range(3):
+        s[_S_PREV + a] = x[3 + a]
+    s[_S_INIT] = 1.0
+
+    # 2. observer sample: Delta = Y - Y_hat (Eq. 20) and its derivative (Lemma 1)
+    delta = np.zeros(3)
+    w = np.zeros(3)
+    z = np.zeros(2)
+    for a in range(3):
+        delta[a] = x[3 + a] - s[_S_YHAT + a]
+        z[0] = s[_S_Z0 + a]
+        z[1] = s[_S_Z1 + a]
+        if q[_DIMP] > 0.0:
+            levant_step_implicit(z, delta[a], ts, q[_LD], q[_L1], q[_L0])
+        else:
+            levant_step(z, delta[a], ts, q[_LD], q[_L1], q[_L0])
+        s[_S_Z0 + a] = z[0]
+        s[_S_Z1 + a] = z[1]
+        w[a] = z[1]
+
+    # 3. RBF / MLP (Eqs. 40, 46)
+    phi = rbf_phi(x[3:6], centers, q[_WIDTH])
+    leak = -1.0 if sw_leak > 0.0 else 1.0
+    ye = np.zeros(3)  # Y - Y_d (Eq. 2)
+    for a in range(3):
+        ye[a] = kin[12 + a]
+    for a in range(3):
+        th = s[_S_THETA + a]
+        s[_S_THETA + a] = th + ts * mlp_rate(q[_A + a], phi, ye[a], q[_CHI + a], th, leak)
+
+    # 4. fault factors (Eq. 45): drive = gamma_i ||Y_e|| ||M^-1|| ||G_i|| theta_max_i
+    ye_norm = np.sqrt(ye[0] ** 2 + ye[1] ** 2 + ye[2] ** 2)
+    minv = 1.0 / min(plant[0], min(plant[1], plant[2]))
+    for i in range(n):
+        gi = np.sqrt(gmat(p, n, 0, i) ** 2 + gmat(p, n, 1, i) ** 2 + gmat(p, n, 2, i) ** 2)
+        drive = gam[i] * ye_norm * minv * gi * p[15 + i]
+        rate = (drive if sw_drive > 0.0 else -drive) + leak * psi_l[i] * zeta_hat[i]
+        zh = zeta_hat[i] + ts * rate
+        if sw_bounds > 0.0:
+            zh = min(max(zh, 0.0), 1.0)
+        zeta_hat[i] = zh
+
+    # 5. control law (Eq. 44) -> generalized force tau, then virtual input L
+    d_use = np.zeros(3)
+    alpha = ts / (q[_TF] + ts)
+    for a in range(3):
+        if sw_filt > 0.0:
+            s[_S_DFILT + a] += alpha * (s[_S_DHAT + a] - s[_S_DFILT + a])
+            d_use[a] = s[_S_DFILT + a]
+        else:
+            d_use[a] = s[_S_DHAT + a]
+    tau = np.zeros(3)
+    for a in range(3):
+        m_a = plant[a]
+        gain = q[_DELTA + a] if sw_force > 0.0 else q[_DELTA + a] * m_a
+        up_scale = 1.0 if sw_force > 0.0 else m_a
+        up = -kin[9 + a] if sw_up > 0.0 else kin[9 + a]
+        rob_term = q[_A + a] * s[_S_THETA + a] * phi * phi
+        robust = -rob_term * ye[a] if sw_robust > 0.0 else rob_term * ye[a] * ye[a]
+        tau[a] = m_a * (kin[6 + a] - d_use[a] + robust) - gain * ye[a] + up_scale * up
+    L = np.zeros(n)
+    for i in range(n):
+        v = 0.0
+        for a in range(3):
+            v += gpinv(p, n, i, a) * tau[a]
+        v /= sigma[i] * p[15 + i]
+        if fault_comp > 0.0:
+            c = 0.0
+            for k in range(n):
+                gg = 0.0
+                for a in range(3):
+                    gg += gpinv(p, n, i, a) * gmat(p, n, a, k)
+                c += gg * zeta_hat[k]
+            v -= c / sigma[i]
+        if sw_inv > 0.0:  # demanded thrust sigma*theta_max*v, realised exactly by P^-1
+            u_dem = sigma[i] * p[15 + i] * v
+            if sw_clip > 0.0:
+                u_dem = min(max(u_dem, -p[15 + i]), p[15 + i])
+            v = log_projection_inverse(u_dem, p[15 + i])
+        elif sw_clip > 0.0:  # P(theta_max) = theta_max: beyond it the thruster saturates anyway
+            v = min(max(v, -p[15 + i]), p[15 + i])
+        L[i] = v
+
+    # 6. event trigger (Eqs. 47-48)
+    events = np.zeros(n)
+    if q[_TEN] > 0.0:
+        n_ev = trigger_update(L, held, events, q[_TD], q[_TM], q[_TVEC] > 0.0, q[_THELD] > 0.0,
+                              first)
+    else:
+        for i in range(n):
+            held[i] = L[i]
+            events[i] = 1.0
+        n_ev = n
+
+    # 7. projection (Eq. 15) -> thruster command, and what the observer is told was applied
+    a_model = np.zeros(3)
+    for i in range(n):
+        c = log_projection(held[i], p[15 + i])
+        cmd[i] = c
+        lim = p[15 + i]
+        applied[i] = min(max(c, -lim), lim)
+    for a in range(3):
+        acc_a = 0.0
+        for i in range(n):
+            if sw_applied > 0.0:
+                u_i = applied[i]
+            else:  # printed Eq. 21: linearised input plus the additive fault term
+                u_i = p[15 + i] * (sigma[i] * held[i] + zeta_hat[i])
+            acc_a += gmat(p, n, a, i) * u_i
+        a_model[a] = acc_a / plant[a]
+    if sw_lumped == 0.0:
+        f = np.zeros(3)
+        hydrodynamic_forces(x[3], x[4], x[5], plant, f)
+        for a in range(3):
+            a_model[a] -= f[a] / plant[a]
+
+    # 8. observer over the coming sample (Eqs. 21-24)
+    D_hat = s[_S_DHAT:_S_DHAT + 3]
+    Hh = s[_S_H:_S_H + 1]
+    D_mean = s[_S_DMEAN:_S_DMEAN + 3]
+    D_ref = D_mean.copy() if sw_pred > 0.0 else D_hat.copy()
+    tsmo_propagate(delta, w, D_ref, D_hat, Hh, s[_S_YHAT:_S_YHAT + 3], a_model, D_mean,
+                   q[_B:_B + 3], q[_EPS:_EPS + 3], q[_GAM:_GAM + 3], q[_ETA], q[_ZO], ts,
+                   int(q[_NSUB]), sw_pred > 0.0, q[_HLEAK], q[_HMAX])
+    if sw_aw > 0.0:
+        for a in range(3):
+            lim = q[_DLIM + a]
+            D_hat[a] = min(max(D_hat[a], -lim), lim)
+
+    diag[0] = D_hat[0]
+    diag[1] = D_hat[1]
+    diag[2] = D_hat[2]
+    diag[3] = Hh[0]
+    diag[4] = s[_S_THETA]
+    diag[5] = s[_S_THETA + 1]
+    diag[6] = s[_S_THETA + 2]
+    diag[7] = phi
+    diag[8] = n_ev
+    for i in range(n):
+        diag[9 + i] = zeta_hat[i]
+        diag[9 + n + i] = held[i]
+        diag[9 + 2 * n + i] = L[i]
+        diag[9 + 3 * n + i] = events[i]
+
+
+def _build(name: str, trigger: bool):
+    def builder(cfg: PEFCConfig, ctx: ControlContext, variant):
+        if not trigger:
+            cfg = cfg.model_copy(update={"trigger": cfg.trigger.model_copy(update={"enabled": False})})
+        return PEFCController(cfg, ctx, name=name, variant=variant or "repaired")
+
+    return builder
+
+
+def _register() -> None:
+    from marine_ftc.controllers import register
+
+    register("pefc", "pefc", _build("pefc", True),
+             "the paper's PEFC: log projection, TSM observer, RBF-MLP, fault factors, event trigger")
+    register("pfc", "pefc", _build("pfc", False), "PEFC without the event trigger ([controller.pefc] gains)")
+
+
+_register()

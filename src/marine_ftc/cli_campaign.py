@@ -1,0 +1,130 @@
+"""``marine-ftc campaign``: Monte Carlo and sweeps over a scenario (see ``docs/campaigns.md``).
+
+``marine-ftc campaign FILE.toml`` is short for ``marine-ftc campaign run FILE.toml``;
+``campaign example`` and ``campaign compare DIR`` are the other commands.  Exit codes as for
+the rest of the tool: 2 an invalid campaign file or option, 1 runs could not be executed,
+130 interrupted (finished runs are kept; continue with ``--resume``).
+"""
+
+from __future__ import annotations
+
+import signal
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from typer.core import TyperGroup
+
+from marine_ftc.errors import MarineFTCError
+
+
+class _DefaultRunGroup(TyperGroup):
+    """A group whose first argument, if it is not a subcommand, is the FILE of ``run``."""
+
+    def parse_args(self, ctx, args):
+        if args and args[0] not in self.commands and args[0] not in ("--help", "-h"):
+            args = ["run", *args]
+        return super().parse_args(ctx, args)
+
+
+campaign_app = typer.Typer(
+    cls=_DefaultRunGroup, no_args_is_help=True, add_completion=False,
+    help="Monte Carlo campaigns and parameter sweeps: `campaign FILE.toml [--out DIR] "
+    "[--workers N] [--scheduler ADDRESS] [--resume] [--runs N]`, `campaign example`, "
+    "`campaign compare DIR`.")
+
+
+def _fail(exc: MarineFTCError) -> None:
+    for line in getattr(exc, "lines", None) or [str(exc)]:
+        typer.echo(f"error: {line}", err=True)
+    raise typer.Exit(exc.exit_code)
+
+
+def _sigterm_as_interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
+@campaign_app.command("run")
+def run_cmd(
+    file: Annotated[Path, typer.Argument(help="campaign TOML (see `marine-ftc campaign example`)")],
+    out: Annotated[Path | None, typer.Option(help="output directory (default: out/<campaign name>)")] = None,
+    workers: Annotated[int | None, typer.Option(help="local worker processes (default: all cores; "
+                                                "0: in this process)")] = None,
+    scheduler: Annotated[str | None, typer.Option(help="Dask scheduler address, e.g. tcp://host:8786")] = None,
+    resume: Annotated[bool, typer.Option("--resume", help="continue a campaign in DIR, "
+                                         "skipping its finished runs")] = False,
+    runs: Annotated[int | None, typer.Option(help="override the number of Monte Carlo draws")] = None,
+    progress: Annotated[bool, typer.Option(help="show a progress bar")] = True,
+) -> None:
+    """Run a campaign: DIR/runs.parquet (one row per run and controller), DIR/summary.json,
+    DIR/summary.md and plots."""
+    from marine_ftc.campaign import load_campaign
+    from marine_ftc.campaign_exec import run_campaign
+    from marine_ftc.campaign_report import compare_table, console
+
+    if workers is not None and workers < 0:
+        typer.echo("error: --workers: must be >= 0", err=True)
+        raise typer.Exit(2)
+    if workers is not None and scheduler is not None:
+        typer.echo("error: --workers: not used with --scheduler (the cluster has its workers)", err=True)
+        raise typer.Exit(2)
+    old = signal.signal(signal.SIGTERM, _sigterm_as_interrupt)
+    try:
+        camp = load_campaign(file, runs=runs)
+        out = out or Path("out") / camp.name
+        where = scheduler or (f"{workers} local workers" if workers else
+                              "this process" if workers == 0 else "all local cores")
+        typer.echo(f"campaign '{camp.name}': {camp.n_runs} runs x {len(camp.controllers)} "
+                   f"controllers on {where} -> {out}", err=True)
+        res = run_campaign(camp, out, workers=workers, scheduler=scheduler, resume=resume,
+                           progress=progress)
+    except MarineFTCError as exc:
+        _fail(exc)
+    finally:
+        signal.signal(signal.SIGTERM, old)
+    done = res.skipped + res.computed
+    for note in res.notes:
+        typer.echo(f"note: {note}", err=True)
+    if res.summary is not None:
+        console().print(compare_table(res.summary))
+    typer.echo(f"{res.computed} runs computed, {res.skipped} already there, {done}/{res.total} "
+               f"finished in {res.elapsed_s:.1f} s; wrote {out / 'runs.parquet'}"
+               + (f", {out / 'summary.md'}" if res.summary is not None else ""), err=True)
+    if res.errors:
+        typer.echo(f"warning: {res.errors} runs could not be built or run (see the 'error' column)",
+                   err=True)
+    if res.interrupted:
+        typer.echo(f"interrupted: {done}/{res.total} runs finished and kept; continue with "
+                   f"`marine-ftc campaign {file} --out {out} --resume`", err=True)
+        raise typer.Exit(130)
+
+
+@campaign_app.command("example")
+def example_cmd() -> None:
+    """Print a commented example campaign (Monte Carlo over the paper's faults, PEFC/PFC/AOFC)."""
+    from marine_ftc.campaign import EXAMPLE
+
+    typer.echo(EXAMPLE, nl=False)
+
+
+@campaign_app.command("compare")
+def compare_cmd(
+    directory: Annotated[Path, typer.Argument(help="a campaign's output directory")],
+) -> None:
+    """Print the per-controller table of a campaign directory (finished or not)."""
+    from marine_ftc.campaign_exec import RunStore
+    from marine_ftc.campaign_report import compare_table, console, summarize
+    from marine_ftc.errors import ConfigError
+
+    try:
+        store = RunStore(directory)
+        camp = store.load_campaign()
+        if not store.has_results():
+            raise ConfigError(str(directory), "no finished runs yet")
+        df = store.consolidate()
+    except MarineFTCError as exc:
+        _fail(exc)
+    n_expected = camp.n_runs * len(camp.controllers)
+    summary = summarize(df, camp, complete=len(df) >= n_expected)
+    console().print(compare_table(summary))
+    typer.echo(f"{len(df)}/{n_expected} runs in {directory / 'runs.parquet'}")
