@@ -64,7 +64,7 @@ def _atomic_parquet(data: pd.DataFrame | list[dict], path: Path) -> None:
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    tmp = path.with_name(f".tmp-{uuid.uuid4().hex}-{path.name}")
+    tmp = path.with_name(f".{path.name}.{uuid.uuid4().hex[:8]}.tmp")
     if isinstance(data, list):
         try:  # pyarrow directly: ~5x faster than pandas for a few rows
             table = pa.Table.from_pylist(data)
@@ -81,7 +81,7 @@ def _atomic_parquet(data: pd.DataFrame | list[dict], path: Path) -> None:
 
 
 def _atomic_text(text: str, path: Path) -> None:
-    tmp = path.with_name(f".tmp-{uuid.uuid4().hex}-{path.name}")
+    tmp = path.with_name(f".{path.name}.{uuid.uuid4().hex[:8]}.tmp")
     with open(tmp, "w") as f:
         f.write(text)
         f.flush()
@@ -114,7 +114,13 @@ class RunStore:
         self.campaign_file = self.out / "campaign.json"
 
     def create(self) -> None:
+        """Make the directories; remove temporary files a killed writer left (``.*.tmp``).
+
+        Only the campaign process writes, so at its start no temporary file is in flight."""
         self.parts.mkdir(parents=True, exist_ok=True)
+        for d in (self.out, self.parts):
+            for tmp in d.glob(".*.tmp"):
+                tmp.unlink(missing_ok=True)
 
     def append(self, rows: list[dict]) -> Path:
         """Durably add rows (one chunk) as a new part file."""
@@ -440,7 +446,11 @@ def run_campaign(camp: Campaign, out: str | Path, *, workers: int | None = None,
     report.  ``workers``: process-pool size (default: all cores; 0: in this process);
     ``scheduler``: a Dask address, ``Client`` or ``LocalCluster`` instead of the pool.
     ``on_chunk(done, total)`` is called after each chunk is stored.  Ctrl-C stops cleanly:
-    finished runs are kept and ``outcome.interrupted`` is set.
+    finished runs are kept (consolidated into runs.parquet, no report: ``campaign compare``
+    shows the partial table) and ``outcome.interrupted`` is set.
+
+    The pool's workers start from a forkserver, which imports the caller's ``__main__``: a
+    script calling this must guard its entry point with ``if __name__ == "__main__":``.
     """
     t_start = time.perf_counter()
     wall_start = time.time()
@@ -496,11 +506,11 @@ def run_campaign(camp: Campaign, out: str | Path, *, workers: int | None = None,
         if ready:
             outcome.startup_s = max(ready) - wall_start
     outcome.table = store.consolidate()
-    if report and len(outcome.table):
+    if report and len(outcome.table) and not outcome.interrupted:
         from marine_ftc.campaign_report import write_report
 
-        outcome.summary = write_report(out, outcome.table, camp, complete=not outcome.interrupted
-                                       and outcome.skipped + outcome.computed >= len(pairs))
+        outcome.summary = write_report(out, outcome.table, camp,
+                                       complete=outcome.skipped + outcome.computed >= len(pairs))
     outcome.elapsed_s = time.perf_counter() - t_start
     return outcome
 

@@ -94,7 +94,8 @@ def run_cmd(
         typer.echo(f"warning: {res.errors} runs could not be built or run (see the 'error' column)",
                    err=True)
     if res.interrupted:
-        typer.echo(f"interrupted: {done}/{res.total} runs finished and kept; continue with "
+        typer.echo(f"interrupted: {done}/{res.total} runs finished and kept in {out / 'runs.parquet'} "
+                   f"(`marine-ftc campaign compare {out}` shows them); continue with "
                    f"`marine-ftc campaign {file} --out {out} --resume`", err=True)
         raise typer.Exit(130)
 

@@ -207,16 +207,22 @@ def _sat_pt(v):
     return s.mean(axis=0) if s.size else np.zeros(v.cmd.shape[1])
 
 
+def _json_number(x):
+    """float, or None where it is not finite (JSON has no NaN; a diverged run can produce one)."""
+    x = float(x)
+    return x if np.isfinite(x) else None
+
+
 def compute_metrics(ds, transient: float = 10.0) -> dict:
-    """All registered metrics of a run; arrays become lists (JSON-ready)."""
+    """All registered metrics of a run; arrays become lists, non-finite values None (JSON-ready)."""
     v = _View(ds, transient)
     out = {}
     for name, m in REGISTRY.items():
         val = m.fn(v)
-        if isinstance(val, np.ndarray):
-            val = [None if not np.isfinite(x) else float(x) for x in val]
-        elif isinstance(val, list):
-            val = [float(x) for x in val]
+        if isinstance(val, np.ndarray | list):
+            val = [_json_number(x) for x in val]
+        elif isinstance(val, float | np.floating):
+            val = _json_number(val)
         out[name] = val
     out["run_time_s"] = float(v.t[-1] + v.ts) if v.t.size else 0.0
     return out

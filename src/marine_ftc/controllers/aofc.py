@@ -13,13 +13,15 @@ Per sample, with ``Y_e = Y - Y_d`` (Eq. 2 convention, :func:`.kinematic.kinemati
 
     s       = Y_e                                           sliding variable (m/s, m/s, rad/s)
     tau_n   = M (dY_d/dt - K s) - u_p [+ f_hat(Y)]          nominal generalized force
-    phi     = [1, |Y|, |Y|^2, |tau_n|]                      regressor of the uncertainty bound
+    phi     = [1, |Y|, |Y|^2, |sat(G^+ tau_n)| / |theta_max|]   regressor of the bound
     kappa   = k_hat . phi                                   estimated bound of |Delta| (N)
     theta   = sat( G^+ tau_n - (kappa / rho0) G^T s / (|s| + eps) )
     dk_hat_j/dt = gamma_j (|s| phi_j - sigma_j k_hat_j)     sigma-modification, k_hat(0) = k0
 
 The lumped uncertainty ``Delta = G chi theta_s + d - f(x) [+ f_hat] - G (I - zeta) G^+ tau_n``
-is assumed to satisfy ``|Delta| <= k^T phi``.  With
+is assumed to satisfy ``|Delta| <= k^T phi``; the multiplicative part is bounded through the
+*saturated* nominal allocation, since a fault can only remove thrust the thrusters could give
+(with ``|tau_n|`` itself the k_hat_3 loop winds up on the kinematic transients).  With
 ``V = V_kin + 1/2 s^T M s + sum_j (k_j - k_hat_j)^2 / (2 gamma_j)`` and
 ``rho0 <= lambda_min(G zeta G^T)`` this gives uniform ultimate boundedness (the sigma terms
 and the boundary layer ``eps`` set the residual set).  The kernel is scalar loops; its only
@@ -64,34 +66,37 @@ _P_SIZE = 14
 
 
 class AOFCConfig(BaseModel):
-    """Gains of the AOFC reconstruction (adaptive unit-vector sliding-mode FTC, Hao et al. 2020)."""
+    """Gains of the AOFC reconstruction (adaptive unit-vector sliding-mode FTC after Hao et al.
+    2020). Defaults are the tuned values of ``docs/aofc.md``."""
 
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
     surface_gain: tuple[float, float, float] = Field(
-        default=(2.0, 2.0, 4.0),
-        description="K = diag(k_s): reaching rate of the linear surface s = Y - Y_d, 1/s "
-        "(surge, sway, yaw)")
+        default=(2.0, 2.0, 40.0),
+        description="K = diag(k_s), 1/s (surge, sway, yaw): rate at which the nominal force "
+        "drives the sliding variable s = Y - Y_d to zero")
     rho0: float = Field(
         default=0.5, gt=0,
-        description="rho0, lower bound assumed for lambda_min(G zeta G^T) over the admissible "
-        "fault patterns, 1 (the robust term is divided by it)")
+        description="rho0, dimensionless: assumed lower bound of lambda_min(G zeta G^T) over "
+        "the admissible fault patterns (the unit-vector term is divided by it)")
     boundary_layer: float = Field(
-        default=0.05, gt=0,
-        description="eps, boundary layer of the unit vector s/(|s| + eps), m/s (mixed m/s, rad/s)")
+        default=0.1, gt=0,
+        description="eps, m/s (|s| mixes m/s and rad/s): boundary layer of the unit vector "
+        "s / (|s| + eps); smaller is closer to the discontinuous law and chatters sooner")
     adaptation_rate: tuple[float, float, float, float] = Field(
-        default=(200.0, 200.0, 100.0, 0.5),
-        description="gamma_j, learning rates of k_hat_j for the regressor [1, |Y|, |Y|^2, "
-        "|tau_n|]; units N/(m/s)/s * (regressor unit)^-2, i.e. k_hat_j in N/(regressor unit)")
+        default=(10.0, 10.0, 10.0, 10.0),
+        description="gamma_j, N/m (N per (m/s) per s): learning rates of k_hat_j for the "
+        "dimensionless regressor phi = [1, |Y|, |Y|^2, |sat(G^+ tau_n)|/|theta_max|]")
     leakage: tuple[float, float, float, float] = Field(
-        default=(0.05, 0.05, 0.05, 0.05),
-        description="sigma_j, sigma-modification leakage of k_hat_j, m/s (same units as |s|)")
+        default=(0.001, 0.001, 0.001, 0.001),
+        description="sigma_j, m/s: sigma-modification leakage; k_hat_j settles near "
+        "|s| phi_j / sigma_j, so it also caps the adapted gains")
     initial_gain: tuple[float, float, float, float] = Field(
         default=(0.0, 0.0, 0.0, 0.0),
-        description="k_hat_j(0); N, N/(m/s), N/(m/s)^2 and 1 (dimensionless) respectively")
+        description="k_hat_j(0), N (all four gains are in N: phi is dimensionless)")
     model_compensation: bool = Field(
         default=True,
         description="add the nominal hydrodynamic forces f_hat(Y) to tau_n (Hao's design is "
-        "model-based: the linear ship model is known)")
+        "model-based: the ship model is known); off, f(x) joins the lumped uncertainty")
 
     @model_validator(mode="after")
     def _signs(self):
@@ -164,7 +169,8 @@ def aofc_step(p, s, t, x, ref, cmd, diag):
         tau[a] = plant[a] * (kin[6 + a] - p[H + _P_KS + a] * sa) - kin[9 + a] + f[a]
     s_norm = math.sqrt(s2)
     y_norm = math.sqrt(y2)
-    # regressor phi = [1, |Y|, |Y|^2, |tau_n|] and the estimated bound kappa = k_hat . phi
+    # regressor phi = [1, |Y|, |Y|^2, |sat(G^+ tau_n)| / |theta_max|] (|Y| read in m/s, so
+    # phi is dimensionless and every k_hat_j is in N); the estimated bound kappa = k_hat . phi
     phi0 = 1.0
     phi1 = y_norm
     phi2 = y2

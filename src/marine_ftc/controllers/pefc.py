@@ -56,7 +56,7 @@ class ObserverConfig(BaseModel):
     differentiator_lambda0: float = Field(default=1.1, gt=0, description="Levant sign gain factor")
     differentiator_discretization: Literal["implicit", "explicit"] = Field(
         default="implicit", description="implicit Euler is chattering-free at the sample rate")
-    filter_time_constant: float = Field(default=0.1, gt=0, description="R14: s")
+    filter_time_constant: float = Field(default=1.0, gt=0, description="R14: s")
     h_leakage: float = Field(default=1.0, ge=0, description="R13: H_hat leakage, 1/s")
     h_max: float = Field(default=0.5, gt=0, description="R13: cap on H_hat, m/s^2")
     d_hat_limit: Triple = Field(default=(1.5, 1.5, 2.0), description="R10 clamp on |D_hat|, m/s^2, rad/s^2")
@@ -77,8 +77,8 @@ class TriggerConfig(BaseModel):
 
     model_config = _cfg
     enabled: bool = Field(default=True, description="false: PFC (update at every sample)")
-    d: float = Field(default=0.3, ge=0, description="relative threshold")
-    m: float = Field(default=0.1, ge=0, description="absolute threshold, virtual-input units")
+    d: float = Field(default=0.5, ge=0, description="relative threshold")
+    m: float = Field(default=3.0, ge=0, description="absolute threshold, virtual-input units")
     mode: Literal["per_thruster", "vector"] = "per_thruster"
     relative_to: Literal["law", "held"] = Field(default="law", description="|ref| = |L| or |theta_held|")
 
