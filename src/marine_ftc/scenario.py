@@ -136,7 +136,7 @@ class ControllerConfig(BaseModel):
     """Which controller runs, the shared kinematic gains and each controller's own gains."""
 
     model_config = _cfg
-    name: str = Field(default="baseline", description="one of `marine-ftc controllers`")
+    name: str = Field(default="pefc", description="one of `marine-ftc controllers`")
     variant: str | None = Field(default=None, description="controller variant (pefc: printed|repaired)")
     kinematic: KinematicConfig = KinematicConfig()
     baseline: BaselineConfig = BaselineConfig()

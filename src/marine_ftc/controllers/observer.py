@@ -111,14 +111,19 @@ def tsmo_propagate(
     for _ in range(n_sub):
         dH = 0.0
         for i in range(3):
-            S = dl[i] + b[i] * sigpow(ww[i], eta)
-            rate = tsmo_rates(S, ww[i], b[i], eps[i], gam[i], eta, H[0])
-            dH += eta * zeta_o * b[i] * abs(ww[i]) ** (eta - 1.0) * abs(S)
+            wi = ww[i]
+            aw = abs(wi)
+            f_i = aw ** (eta - 1.0) if aw > 0.0 else 0.0  # F of Eq. 24, |w|^(eta-1)
+            S = dl[i] + b[i] * f_i * wi  # sig(w)^eta = |w|^(eta-1) w
+            sS = 1.0 if S > 0.0 else (-1.0 if S < 0.0 else 0.0)
+            sig2 = wi / f_i if f_i > 0.0 else 0.0  # sig(w)^(2-eta)
+            rate = sig2 / (eta * b[i]) + eps[i] * S + (gam[i] + H[0]) * sS  # Eq. 23
+            dH += eta * zeta_o * b[i] * f_i * abs(S)
             Y_hat[i] += h * (a_model[i] + D_hat[i])
             D_mean[i] += D_hat[i] / n_sub
             D_hat[i] += h * rate
             if predictive:
-                dl[i] += h * ww[i]
+                dl[i] += h * wi
                 ww[i] = Dtrue[i] - D_hat[i]
         H[0] += h * (dH - h_leak * H[0])
         if H[0] > h_max:
