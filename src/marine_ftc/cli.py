@@ -182,6 +182,37 @@ def _run_with_progress(sc, controller, variant):
     return result["res"]
 
 
+@app.command()
+def reproduce(
+    out: Annotated[Path, typer.Option(help="output directory")] = Path("out/reproduce"),
+    seeds: Annotated[int, typer.Option(min=1, help="noise seeds (mean and std over them)")] = 1,
+    controllers: Annotated[str, typer.Option(help="comma-separated controllers")] = "pefc,pfc,aofc",
+) -> None:
+    """Redo the paper's study: Table 2, Figures 5-12, lower bound, report (DIR/report.md)."""
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from marine_ftc.controllers import controller_names
+    from marine_ftc.reproduce import reproduce as run_study
+
+    names = [c.strip() for c in controllers.split(",") if c.strip()]
+    unknown = [c for c in names if c not in controller_names()]
+    if unknown:
+        _fail(ConfigError("--controllers", f"unknown controller(s) {', '.join(unknown)} "
+                          f"(known: {', '.join(controller_names())})"))
+    total = seeds * (len(names) + 1)
+    with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
+                  TimeElapsedColumn(), transient=True) as prog:
+        task = prog.add_task("reproducing", total=total)
+        try:
+            result = run_study(out, seeds=seeds, controllers=names,
+                               progress=lambda k, d: prog.update(task, advance=k, description=d))
+        except MarineFTCError as exc:
+            _fail(exc)
+    typer.echo((out / "table2.md").read_text())
+    typer.echo(f"wrote {out}/metrics.json, table2.md, report.md and fig05-fig12 "
+               f"in {result['wall_time_s']:.1f} s")
+
+
 def main() -> None:
     try:
         app()
