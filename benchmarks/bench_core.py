@@ -57,7 +57,8 @@ def main() -> None:
     n = inp.theta_max.shape[0]
     f, d = inp.faults, inp.dist
     sc_ = dict(zeta=np.ones(n), chi=np.zeros(n), ths=np.zeros(n), U=np.zeros(n), d=np.zeros(3),
-               a=np.zeros(n), q=np.zeros(n), lu=np.zeros(n), ld=np.zeros(3))
+               a=np.zeros(n), q=np.zeros(n), lu=np.zeros(n), ld=np.zeros(3), lz=np.zeros(n),
+               lc=np.zeros(n), lt=np.zeros(n))
     cmd = np.array([100.0, 100.0, -100.0, -100.0])
     x = inp.x0.copy()
     steps = 200_000
@@ -65,7 +66,8 @@ def main() -> None:
     def plant_compiled():
         advance(x, cmd, 0, steps, inp.dt, inp.plant, inp.G, inp.theta_max, f.ints, f.reals,
                 f.draws, d.coef, d.noise, d.hold_steps, d.enabled, sc_["zeta"], sc_["chi"],
-                sc_["ths"], sc_["U"], sc_["d"], sc_["a"], sc_["q"], sc_["lu"], sc_["ld"])
+                sc_["ths"], sc_["U"], sc_["d"], sc_["a"], sc_["q"], sc_["lu"], sc_["ld"], sc_["lz"],
+                sc_["lc"], sc_["lt"])
 
     plant_compiled()
     t_plant = best(plant_compiled, args.repeat) / steps * 1e6

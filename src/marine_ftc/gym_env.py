@@ -57,7 +57,8 @@ class SalvageEnv(gym.Env):
         n = self._inp.theta_max.shape[0]
         self._scratch = dict(zeta=np.ones(n), chi=np.zeros(n), ths=np.zeros(n), U=np.zeros(n),
                              d=np.zeros(3), acc_abs=np.zeros(n), acc_sq=np.zeros(n),
-                             log_U=np.zeros(n), log_d=np.zeros(3))
+                             log_U=np.zeros(n), log_d=np.zeros(3), lz=np.zeros(n), lc=np.zeros(n),
+                             lt=np.zeros(n))
         self._x = self._inp.x0.astype(np.float64).copy()
         self._j = 0
         return self._obs(), {}
@@ -73,7 +74,7 @@ class SalvageEnv(gym.Env):
         advance(self._x, cmd, self._j * inp.n_sub, inp.n_sub, inp.dt, inp.plant, inp.G,
                 inp.theta_max, f.ints, f.reals, f.draws, d.coef, d.noise, d.hold_steps, d.enabled,
                 s["zeta"], s["chi"], s["ths"], s["U"], s["d"], s["acc_abs"], s["acc_sq"],
-                s["log_U"], s["log_d"])
+                s["log_U"], s["log_d"], s["lz"], s["lc"], s["lt"])
         self._j += 1
         obs = self._obs()
         e = obs[6:9]

@@ -11,19 +11,22 @@ from __future__ import annotations
 import math
 import tomllib
 from pathlib import Path
+from typing import Annotated
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from marine_ftc.controllers.aofc import AOFCConfig
 from marine_ftc.controllers.baseline import BaselineConfig
-from marine_ftc.controllers.pefc import PEFCConfig
+from marine_ftc.controllers.pefc import PEFCConfig, pefc_fa_defaults
 from marine_ftc.errors import ConfigError
 from marine_ftc.faults import Fault, LossOfEffectiveness, PoorContact, Stuck, compile_faults, paper_faults
 from marine_ftc.reference import Circle, Lawnmower, Line, Reference, Station, Trapezoid
 from marine_ftc.thrusters import PAPER_G, PAPER_THETA_MAX
 
 _cfg = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+Triple = tuple[float, float, float]
+NonNegative = Annotated[float, Field(ge=0)]
 
 # seed-stream indices: one child stream per random source, so adding one changes no other
 _STREAM_DISTURBANCE, _STREAM_FAULTS = 0, 1
@@ -117,8 +120,8 @@ class DisturbanceConfig(BaseModel):
     frequency: tuple[float, float, float] = Field(default=(2.0, 2.0, 1.0), description="rad/s")
     phase: tuple[float, float, float] = Field(default=(0.0, math.pi / 2, 0.0), description="rad")
     bias: tuple[float, float, float] = Field(default=(0.0, 0.0, 0.0), description="N, N, N m")
-    noise_power: float | tuple[float, float, float] = Field(
-        default=100.0, ge=0, description="'intensity' (Simulink noise power); sigma = sqrt(power/interval)")
+    noise_power: NonNegative | tuple[NonNegative, NonNegative, NonNegative] = Field(
+        default=100.0, description="'intensity' (Simulink noise power); sigma = sqrt(power/interval)")
     noise_interval: float = Field(default=1.0, gt=0, description="s each noise sample is held")
 
 
@@ -130,6 +133,8 @@ class KinematicConfig(BaseModel):
     k3: float = Field(default=2.0, gt=0, description="sway position gain, 1/s")
     k5: float = Field(default=10.0, gt=0, description="heading gain, 1/s")
     cos_guard: float = Field(default=0.1, gt=0, le=1, description="floor on |cos psi| in Eqs. 5-6")
+    error_limits: Triple = Field(
+        default=(0.0, 0.0, 0.0), description="m, m, rad: k e -> k l tanh(e/l) in Eqs. 5-7; 0 = off (as printed)")
 
 
 class ControllerConfig(BaseModel):
@@ -141,6 +146,8 @@ class ControllerConfig(BaseModel):
     kinematic: KinematicConfig = KinematicConfig()
     baseline: BaselineConfig = BaselineConfig()
     pefc: PEFCConfig = PEFCConfig()
+    pefc_fa: PEFCConfig = Field(default_factory=pefc_fa_defaults,
+                                description="gains of pefc-fa (docs/pefc_fa.md)")
     aofc: AOFCConfig = AOFCConfig()
 
 
@@ -171,12 +178,24 @@ def _format_loc(loc) -> str:
     return out
 
 
+def _is_member_tag(part) -> bool:
+    """Union-member labels pydantic puts in error paths: 'float', 'list[float]', 'function-after'."""
+    if not isinstance(part, str):
+        return False
+    return (part in _TAGS or part in ("function-after", "tagged-union", "float", "int", "str", "bool")
+            or "[" in part or part.startswith("function-"))
+
+
 def _pydantic_lines(exc: ValidationError) -> list[str]:
     lines = []
+    seen = set()
     for err in exc.errors():
-        loc = tuple(p for p in err["loc"] if p not in ("function-after", "tagged-union"))
-        # drop discriminator tags pydantic inserts, e.g. faults[0].stuck.bias -> faults[0].bias
-        loc = tuple(p for p in loc if not (isinstance(p, str) and p in _TAGS))
+        # drop union/discriminator labels, e.g. faults[0].stuck.bias -> faults[0].bias and
+        # thrusters.theta_max.list[float] -> thrusters.theta_max; one line per field
+        loc = tuple(p for p in err["loc"] if not _is_member_tag(p))
+        if loc in seen:
+            continue
+        seen.add(loc)
         msg = err["msg"].removeprefix("Value error, ")
         if err["type"] == "extra_forbidden":
             msg = "unknown key"
@@ -324,7 +343,7 @@ def control_context(sc: Scenario):
     return ControlContext(plant=sc.vehicle.plant(), G=np.asarray(sc.thrusters.G, float),
                           theta_max=sc.thrusters.theta_max_array(),
                           sample_time=sc.simulation.sample_time, k1=k.k1, k3=k.k3, k5=k.k5,
-                          cos_guard=k.cos_guard)
+                          cos_guard=k.cos_guard, error_limits=tuple(k.error_limits))
 
 
 def compile_scenario(sc: Scenario, controller=None, variant: str | None = None):

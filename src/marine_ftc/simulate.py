@@ -37,10 +37,12 @@ DIV_DIAG0 = 8
 
 @njit(cache=True)
 def advance(x, cmd, k0, n_sub, dt, plant, G, theta_max, f_ints, f_reals, f_draws,
-            d_coef, d_noise, d_hold, d_on, zeta, chi, ths, U, d, acc_abs, acc_sq, log_U, log_d):
+            d_coef, d_noise, d_hold, d_on, zeta, chi, ths, U, d, acc_abs, acc_sq, log_U, log_d,
+            log_zeta, log_chi, log_ths):
     """Integrate ``n_sub`` RK4 steps from plant step ``k0`` with ``cmd`` held. Mutates ``x``.
 
-    ``log_U``/``log_d`` receive the applied thrust and disturbance of the first step;
+    ``log_U``, ``log_d``, ``log_zeta``, ``log_chi``, ``log_ths`` receive the applied thrust,
+    disturbance and fault state of the first step (the sample instant);
     ``acc_abs``/``acc_sq`` the integrals of |U| and U^2 over the interval (N*s, N^2*s).
     """
     n = cmd.shape[0]
@@ -71,6 +73,9 @@ def advance(x, cmd, k0, n_sub, dt, plant, G, theta_max, f_ints, f_reals, f_draws
         if m == 0:
             for i in range(n):
                 log_U[i] = U[i]
+                log_zeta[i] = zeta[i]
+                log_chi[i] = chi[i]
+                log_ths[i] = ths[i]
             for a in range(3):
                 log_d[a] = d[a]
         plant_derivative(x, tau, d, plant, f, k1)
@@ -130,11 +135,7 @@ def run_loop(kind, cp, cs, x, dt, n_sub, n_ticks, ref_tab, plant, G, theta_max,
                 return j + 1, DIV_DIAG0 + q
         advance(x, cmd, j * n_sub, n_sub, dt, plant, G, theta_max, f_ints, f_reals, f_draws,
                 d_coef, d_noise, d_hold, d_on, zeta, chi, ths, U, d, log_abs[j], log_sq[j],
-                log_U[j], log_d[j])
-        for i in range(n):
-            log_zeta[j, i] = zeta[i]
-            log_chi[j, i] = chi[i]
-            log_ths[j, i] = ths[i]
+                log_U[j], log_d[j], log_zeta[j], log_chi[j], log_ths[j])
         code = check_state(x, bounds)
         if code != 0:
             return j + 1, code
@@ -228,7 +229,10 @@ def run_inputs(inp: SimulationInputs, progress=None) -> SimulationResult:
     ds = build_dataset(inp, logs, done)
     diverged = code != 0
     sig = _signal_name(code, ctrl.diagnostic_names) if diverged else None
-    tdiv = done * inp.n_sub * inp.dt if diverged else None
+    # a bad command or diagnostic is caught at its sample, before the plant moves; a bad state
+    # at the end of the tick that produced it
+    last = done - 1 if code >= DIV_COMMAND else done
+    tdiv = last * inp.n_sub * inp.dt if diverged else None
     ds.attrs.update(diverged=int(diverged), divergence_time=tdiv if tdiv is not None else -1.0,
                     divergence_signal=sig or "")
     return SimulationResult(ds, diverged, tdiv, sig, wall, x.copy(), inp.transient)
@@ -254,8 +258,8 @@ def _python_loop(inp, ctrl, x, logs, progress):
         advance(x, cmd, j * inp.n_sub, inp.n_sub, inp.dt, inp.plant, inp.G, inp.theta_max,
                 f.ints, f.reals, f.draws, d.coef, d.noise, d.hold_steps, d.enabled,
                 zeta, chi, ths, U, dd, logs["log_abs"][j], logs["log_sq"][j],
-                logs["log_U"][j], logs["log_d"][j])
-        logs["log_zeta"][j], logs["log_chi"][j], logs["log_ths"][j] = zeta, chi, ths
+                logs["log_U"][j], logs["log_d"][j], logs["log_zeta"][j], logs["log_chi"][j],
+                logs["log_ths"][j])
         code = check_state(x, inp.bounds)
         if code:
             return j + 1, code

@@ -20,14 +20,14 @@ from numba import njit
 @njit(cache=True)
 def log_projection(theta: float, theta_max: float) -> float:
     """P(theta) of Eq. 15 (N)."""
-    a = np.log(abs(theta) + 1.0) / np.log(theta_max + 1.0) * theta_max
+    a = np.log1p(abs(theta)) / np.log1p(theta_max) * theta_max
     return a if theta >= 0.0 else -a
 
 
 @njit(cache=True)
 def log_projection_inverse(thrust: float, theta_max: float) -> float:
     """P^{-1}: the virtual input whose projection is ``thrust``."""
-    a = np.expm1(abs(thrust) * np.log(theta_max + 1.0) / theta_max)
+    a = np.expm1(abs(thrust) * np.log1p(theta_max) / theta_max)
     return a if thrust >= 0.0 else -a
 
 

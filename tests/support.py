@@ -1,0 +1,156 @@
+"""Helpers shared by the behaviour tests: tiny controllers, scenario builders, a kernel driver.
+
+Imported as ``from support import ...`` (pytest puts ``tests/`` on ``sys.path``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from marine_ftc.reference import Station
+from marine_ftc.scenario import (
+    ControllerConfig,
+    DisturbanceConfig,
+    DivergenceConfig,
+    Scenario,
+    SimulationConfig,
+    VehicleConfig,
+    validate_scenario,
+)
+from marine_ftc.simulate import advance
+from marine_ftc.thrusters import PAPER_G, PAPER_THETA_MAX
+
+#: the default (CyberShip-scaled) plant of the scenario, PLANT_FIELDS order
+PLANT = VehicleConfig().plant()
+A = 0.5 * math.sqrt(2.0)
+B = 0.4 * math.sqrt(2.0)
+
+
+class ConstantController:
+    """The smallest controller the protocol allows: a constant thrust command, no diagnostics."""
+
+    name = "constant"
+    diagnostic_names: tuple[str, ...] = ()
+
+    def __init__(self, command):
+        self.command = np.asarray(command, dtype=float)
+        self.n_thrusters = self.command.shape[0]
+
+    def reset(self) -> None:
+        pass
+
+    def step(self, t, state, reference):
+        return self.command.copy(), np.zeros(0)
+
+
+class FunctionController:
+    """Command = ``fn(t)``; used for time-varying or malformed commands."""
+
+    name = "function"
+
+    def __init__(self, fn, n_thrusters=4, diagnostic_names=(), diag_fn=None):
+        self.fn = fn
+        self.n_thrusters = n_thrusters
+        self.diagnostic_names = tuple(diagnostic_names)
+        self.diag_fn = diag_fn
+
+    def reset(self) -> None:
+        pass
+
+    def step(self, t, state, reference):
+        diag = self.diag_fn(t) if self.diag_fn else np.zeros(len(self.diagnostic_names))
+        return np.asarray(self.fn(t), dtype=float), np.asarray(diag, dtype=float)
+
+
+def make_scenario(
+    duration=1.0,
+    dt=0.001,
+    sample_time=0.01,
+    *,
+    faults=(),
+    disturbance=None,
+    seed=0,
+    x0=None,
+    divergence=None,
+    **over,
+) -> Scenario:
+    """A short, validated scenario: station reference, no faults, disturbance off by default."""
+    sim = dict(duration=duration, dt=dt, sample_time=sample_time, seed=seed, transient=0.0)
+    if divergence is not None:
+        sim["divergence"] = DivergenceConfig(**divergence)
+    data = dict(
+        simulation=SimulationConfig(**sim),
+        disturbance=disturbance if disturbance is not None else DisturbanceConfig(enabled=False),
+        faults=list(faults),
+        reference=Station(),
+        # named, not defaulted: the scenario's default controller is a project decision
+        controller=ControllerConfig(name="baseline"),
+    )
+    if x0 is not None:
+        data["vehicle"] = VehicleConfig(
+            initial_state=dict(zip("x y psi u v r".split(), x0, strict=True))
+        )
+    data.update(over)
+    # through validate_scenario, so that cross-field checks run as for a file
+    return validate_scenario(Scenario(**data).model_dump())
+
+
+def kernel_integrate(
+    x0, command, n_steps, dt, plant=PLANT, G=PAPER_G, theta_max=None, d_coef=None, k0=0
+):
+    """Integrate the plant with the numba kernel ``advance`` (no faults, no noise).
+
+    ``d_coef`` (3 x 4: bias, amplitude, frequency, phase per axis) switches the sinusoidal
+    disturbance on.  Returns the final state (6,).
+    """
+    G = np.ascontiguousarray(G, dtype=np.float64)
+    n = G.shape[1]
+    x = np.array(x0, dtype=np.float64)
+    tm = np.full(n, PAPER_THETA_MAX if theta_max is None else theta_max, dtype=np.float64)
+    ints = np.zeros((0, 7), dtype=np.int64)
+    reals = np.zeros((0, 5))
+    draws = np.zeros(1)
+    if d_coef is None:
+        coef, on = np.zeros((3, 4)), 0.0
+    else:
+        coef, on = np.ascontiguousarray(d_coef, dtype=np.float64), 1.0
+    noise = np.zeros((1, 3))
+    advance(
+        x,
+        np.asarray(command, dtype=np.float64),
+        k0,
+        n_steps,
+        dt,
+        plant,
+        G,
+        tm,
+        ints,
+        reals,
+        draws,
+        coef,
+        noise,
+        1,
+        on,
+        np.ones(n),
+        np.zeros(n),
+        np.zeros(n),
+        np.zeros(n),
+        np.zeros(3),
+        np.zeros(n),
+        np.zeros(n),
+        np.zeros(n),
+        np.zeros(3),
+    )
+    return x
+
+
+def kinetic_energy(x, plant=PLANT) -> float:
+    """T = 1/2 (m11 u^2 + m22 v^2 + m33 r^2), J."""
+    return 0.5 * (plant[0] * x[3] ** 2 + plant[1] * x[4] ** 2 + plant[2] * x[5] ** 2)
+
+
+def step_index(t: float, dt: float) -> int:
+    """The plant step [k dt, (k+1) dt) containing t (same rounding rule as the core)."""
+    return math.floor(t / dt + 1e-9)
