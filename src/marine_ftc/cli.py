@@ -186,7 +186,7 @@ def _run_with_progress(sc, controller, variant):
 def reproduce(
     out: Annotated[Path, typer.Option(help="output directory")] = Path("out/reproduce"),
     seeds: Annotated[int, typer.Option(min=1, help="noise seeds (mean and std over them)")] = 1,
-    controllers: Annotated[str, typer.Option(help="comma-separated controllers")] = "pefc,pfc,aofc",
+    controllers: Annotated[str, typer.Option(help="comma-separated controllers")] = "pefc,pfc,aofc,pefc-fa",
 ) -> None:
     """Redo the paper's study: Table 2, Figures 5-12, lower bound, report (DIR/report.md)."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn

@@ -28,7 +28,7 @@ PAPER_TABLE2 = {
              "saving_ratio": 1.00, "update_frequency": 1.00},
 }
 
-DEFAULT_CONTROLLERS = ("pefc", "pfc", "aofc")
+DEFAULT_CONTROLLERS = ("pefc", "pfc", "aofc", "pefc-fa")
 
 FIGURES = (
     ("fig05_faults.png", "fault profile per thruster"),
@@ -296,7 +296,8 @@ def make_figures(datasets: dict, bound, out: Path) -> None:
     onsets = _onsets(ref)
     all_onsets = sorted({x for ts in onsets for x in ts})
     styles = {"pefc": dict(color="C0"), "pfc": dict(color="C2", ls="--"),
-              "aofc": dict(color="C3"), "baseline": dict(color="C4", ls="-.")}
+              "aofc": dict(color="C3"), "baseline": dict(color="C4", ls="-."),
+              "pefc-fa": dict(color="C1", ls="-.")}
 
     def save(fig, name):
         fig.savefig(out / name, dpi=110)

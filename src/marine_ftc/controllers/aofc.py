@@ -37,7 +37,14 @@ from numba import njit
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from marine_ftc.controllers.base import CompiledController
-from marine_ftc.controllers.common import ControlContext, gmat, gpinv, header_size, pack_header
+from marine_ftc.controllers.common import (
+    ControlContext,
+    error_limits,
+    gmat,
+    gpinv,
+    header_size,
+    pack_header,
+)
 from marine_ftc.controllers.kinematic import KIN_SIZE, kinematic_law
 from marine_ftc.vehicle import hydrodynamic_forces
 
@@ -153,7 +160,7 @@ def aofc_step(p, s, t, x, ref, cmd, diag):
         acc[a] = (x[3 + a] - s[a]) / ts if s[3] > 0.0 else 0.0
         s[a] = x[3 + a]
     s[3] = 1.0
-    kinematic_law(x, ref, p[2], p[3], p[4], p[5], acc, kin)  # Eqs. 2, 5-7
+    kinematic_law(x, ref, p[2], p[3], p[4], p[5], acc, kin, error_limits(p, n))  # Eqs. 2, 5-7
     if p[H + _P_MODEL] > 0.0:
         hydrodynamic_forces(x[3], x[4], x[5], plant, f)
     else:
@@ -175,8 +182,8 @@ def aofc_step(p, s, t, x, ref, cmd, diag):
     phi1 = y_norm
     phi2 = y2
     kh = s[_S_KHAT:_S_KHAT + N_REGRESSORS]
-    # nominal allocation G^+ tau_n into cmd; phi3 = |sat(G^+ tau_n)| / |theta_max|: the multiplicative
-    # faults can only remove thrust that the saturated thrusters could have delivered
+    # nominal allocation G^+ tau_n into cmd; phi3 = |sat(G^+ tau_n)| / |theta_max|: the
+    # multiplicative faults can only remove thrust the saturated thrusters could have given
     phi3 = 0.0
     tm2 = 0.0
     for i in range(n):

@@ -9,7 +9,8 @@ Layout of the flat parameter array ``p`` (n = number of thrusters)::
     p[15:15+n]      theta_max per thruster (N)
     p[15+n:15+4n]   G^+ (n x 3, row major)
     p[15+4n:15+7n]  G (3 x n, row major)
-    p[15+7n:]       the controller's own parameters
+    p[15+7n:18+7n]  saturation limits of the e1, e2, e3 terms of Eqs. 5-7 (0: off)
+    p[18+7n:]       the controller's own parameters
 """
 
 from __future__ import annotations
@@ -34,6 +35,7 @@ class ControlContext:
     k3: float
     k5: float
     cos_guard: float
+    error_limits: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     @property
     def n_thrusters(self) -> int:
@@ -43,7 +45,7 @@ class ControlContext:
 @njit(cache=True)
 def header_size(n: int) -> int:
     """Length of the shared header for ``n`` thrusters."""
-    return 15 + 7 * n
+    return 18 + 7 * n
 
 
 def pack_header(ctx: ControlContext) -> np.ndarray:
@@ -55,6 +57,7 @@ def pack_header(ctx: ControlContext) -> np.ndarray:
             np.asarray(ctx.theta_max, float),
             pseudo_inverse(ctx.G).ravel(),
             np.asarray(ctx.G, float).ravel(),
+            np.asarray(ctx.error_limits, float),
         ]
     )
 
@@ -63,6 +66,12 @@ def pack_header(ctx: ControlContext) -> np.ndarray:
 def gpinv(p: np.ndarray, n: int, i: int, a: int) -> float:
     """(G^+)[i, a] from the header."""
     return p[15 + n + 3 * i + a]
+
+
+@njit(cache=True)
+def error_limits(p: np.ndarray, n: int) -> np.ndarray:
+    """The kinematic error-saturation limits from the header."""
+    return p[15 + 7 * n:18 + 7 * n]
 
 
 @njit(cache=True)

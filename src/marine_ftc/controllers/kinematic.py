@@ -12,6 +12,10 @@ so that ``dV/dt = -k1 e1^2 - k3 e2^2 - k5 e3^2 + Y_e^T u_p`` (Eq. 8) with
 ``|cos psi|`` is floored at ``cos_guard`` (the paper's laws are singular at psi = +-pi/2).
 The time derivative ``dY_d/dt`` is analytic; the unknown body accelerations it contains are
 taken from a backward difference of the measured velocity supplied by the caller.
+
+Optionally (``limits`` > 0, per axis) the position-error terms are saturated smoothly,
+``k e -> k l tanh(e / l)``, so that a large error asks for at most ``k l`` of extra velocity;
+``e l tanh(e / l) >= 0`` keeps Eq. 8's negative terms negative. Off (0) as printed.
 """
 
 from __future__ import annotations
@@ -30,11 +34,23 @@ def wrap_angle(a: float) -> float:
 
 
 @njit(cache=True)
+def _sat(e: float, lim: float):
+    """(lim tanh(e/lim), its derivative with respect to e); identity when lim <= 0."""
+    if lim <= 0.0:
+        return e, 1.0
+    th = np.tanh(e / lim)
+    return lim * th, 1.0 - th * th
+
+
+@njit(cache=True)
 def kinematic_law(
     x: np.ndarray, ref: np.ndarray, k1: float, k3: float, k5: float, cos_guard: float,
-    acc: np.ndarray, out: np.ndarray,
+    acc: np.ndarray, out: np.ndarray, limits: np.ndarray,
 ) -> None:
-    """Fill ``out`` (layout above) from state ``x``, reference row ``ref`` and accelerations."""
+    """Fill ``out`` (layout above) from state ``x``, reference row ``ref`` and accelerations.
+
+    ``limits`` (3,): saturation of the e1, e2, e3 terms (0: off, as printed).
+    """
     psi, u, v, r = x[2], x[3], x[4], x[5]
     e1 = x[0] - ref[0]
     e2 = x[1] - ref[1]
@@ -46,18 +62,21 @@ def kinematic_law(
     if abs(c) < cos_guard:
         c = cos_guard if c >= 0.0 else -cos_guard
         guarded = True
+    s1, g1 = _sat(e1, limits[0])
+    s2, g2 = _sat(e2, limits[1])
+    s3, g3 = _sat(e3, limits[2])
     # Eq. 5-7
-    n1 = v * s + ref[3] - k1 * e1
-    n2 = ref[4] - u * s - k3 * e2
+    n1 = v * s + ref[3] - k1 * s1
+    n2 = ref[4] - u * s - k3 * s2
     u_d = n1 / c
     v_d = n2 / c
-    r_d = ref[5] - k5 * e3
+    r_d = ref[5] - k5 * s3
     # derivatives (chain rule); de = d(pose)/dt - d(pose_d)/dt
     de1 = u * c_true - v * s - ref[3]
     de2 = u * s + v * c_true - ref[4]
     de3 = r - ref[5]
-    dn1 = acc[1] * s + v * c_true * r + ref[6] - k1 * de1
-    dn2 = ref[7] - acc[0] * s - u * c_true * r - k3 * de2
+    dn1 = acc[1] * s + v * c_true * r + ref[6] - k1 * g1 * de1
+    dn2 = ref[7] - acc[0] * s - u * c_true * r - k3 * g2 * de2
     dinv = 0.0 if guarded else s * r / (c * c)  # d(1/cos psi)/dt
     out[0] = e1
     out[1] = e2
@@ -67,7 +86,7 @@ def kinematic_law(
     out[5] = r_d
     out[6] = dn1 / c + n1 * dinv
     out[7] = dn2 / c + n2 * dinv
-    out[8] = ref[8] - k5 * de3
+    out[8] = ref[8] - k5 * g3 * de3
     out[9] = e1 * c_true
     out[10] = e2 * c_true
     out[11] = e3

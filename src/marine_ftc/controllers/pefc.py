@@ -27,7 +27,8 @@ from numba import njit
 from pydantic import BaseModel, ConfigDict, Field
 
 from marine_ftc.controllers.base import CompiledController
-from marine_ftc.controllers.common import ControlContext, gmat, gpinv, header_size, pack_header
+from marine_ftc.controllers.fault_aware import allocate_fault_aware, rls_update
+from marine_ftc.controllers.common import error_limits, ControlContext, gmat, gpinv, header_size, pack_header
 from marine_ftc.controllers.kinematic import KIN_SIZE, kinematic_law
 from marine_ftc.controllers.observer import levant_step, levant_step_implicit, tsmo_propagate
 from marine_ftc.controllers.projection import log_projection, log_projection_inverse
@@ -105,6 +106,30 @@ class RepairsConfig(BaseModel):
         default=True, description="R12: theta = P^-1(demanded thrust), not demanded/(sigma theta_max)")
 
 
+class FaultAwareConfig(BaseModel):
+    """PEFC-FA additions (docs/pefc_fa.md), each a switch; all off in plain PEFC."""
+
+    model_config = _cfg
+    identification: bool = Field(default=False, description="RLS estimate of each thruster's effectiveness")
+    allocation: bool = Field(default=False, description="least-|command| allocation on the identified B = G diag(zeta)")
+    dead_latch: bool = Field(default=False, description="drop a thruster whose effectiveness stays ~0 while commanded")
+    observer_uses_identified: bool = Field(default=False, description="observer model uses G diag(zeta_id)")
+    forgetting: float = Field(default=0.99, gt=0.5, le=1.0, description="RLS forgetting factor per sample")
+    p0: float = Field(default=0.01, gt=0, description="initial RLS covariance")
+    p_max: float = Field(default=0.1, gt=0, description="bound on the RLS covariance diagonal")
+    bias_scale: float = Field(default=100.0, gt=0, description="N, regressor scale of the bias terms")
+    zeta_dead: float = Field(default=0.05, ge=0, lt=1, description="effectiveness below which a thruster counts as dead")
+    l2_weight: float = Field(default=0.01, ge=0, description="1/N: allocation cost sum|theta| + l2/2 sum theta^2")
+    excitation_min: float = Field(default=5.0, ge=0, description="N: update only after a held command changed this much")
+    bias_limit: float = Field(default=5.0, gt=0, description="bound on |bias| in bias_scale units (current + stuck thrust)")
+    zeta_floor: float = Field(default=0.1, gt=0, le=1, description="allocation uses max(zeta_id, floor) until a latch: keeps a weak thruster excited and identifiable")
+    latch_time: float = Field(default=3.0, gt=0, description="s of commanded samples below zeta_dead before the latch")
+    commanded_min: float = Field(default=20.0, ge=0, description="N, |command| above which a sample counts")
+    priority: tuple[Literal["surge", "sway", "yaw"], Literal["surge", "sway", "yaw"],
+                    Literal["surge", "sway", "yaw"]] = Field(
+        default=("surge", "yaw", "sway"), description="axes kept first when the demand is infeasible")
+
+
 class PEFCConfig(BaseModel):
     """PEFC gains (paper's controller table) and options."""
 
@@ -123,6 +148,7 @@ class PEFCConfig(BaseModel):
     rbf: RBFConfig = RBFConfig()
     trigger: TriggerConfig = TriggerConfig()
     repairs: RepairsConfig = RepairsConfig()
+    fault_aware: FaultAwareConfig = FaultAwareConfig()
 
 
 # --- parameter layout after the shared header (offsets from H) -----------------------------
@@ -155,13 +181,28 @@ def printed_config(cfg: PEFCConfig) -> PEFCConfig:
     return cfg.model_copy(update=dict(repairs=off, trigger=trig))
 
 
+_AXES = {"surge": 0, "sway": 1, "yaw": 2}
+_FA_LEN = 18
+
+
+def _pack_fault_aware(fa: FaultAwareConfig, ts: float) -> np.ndarray:
+    return np.array([
+        float(fa.identification), float(fa.allocation), float(fa.dead_latch),
+        float(fa.observer_uses_identified), fa.forgetting, fa.p0, fa.p_max, fa.bias_scale,
+        fa.zeta_dead, max(1.0, round(fa.latch_time / ts)), fa.commanded_min,
+        *[float(_AXES[a]) for a in fa.priority], fa.zeta_floor, fa.l2_weight, fa.bias_limit,
+        fa.excitation_min])
+
+
 def diagnostic_names(n: int) -> tuple[str, ...]:
     return (("D_hat_u", "D_hat_v", "D_hat_r", "H_hat", "Theta_hat_1", "Theta_hat_2",
-             "Theta_hat_3", "phi", "n_events")
+             "Theta_hat_3", "phi", "n_events", "allocation_status")
             + tuple(f"zeta_hat_{i + 1}" for i in range(n))
             + tuple(f"theta_virtual_{i + 1}" for i in range(n))
             + tuple(f"law_{i + 1}" for i in range(n))
-            + tuple(f"event_{i + 1}" for i in range(n)))
+            + tuple(f"event_{i + 1}" for i in range(n))
+            + tuple(f"zeta_id_{i + 1}" for i in range(n))
+            + tuple(f"latched_{i + 1}" for i in range(n)))
 
 
 class PEFCController(CompiledController):
@@ -196,16 +237,23 @@ class PEFCController(CompiledController):
             [float(centers.shape[0]), r.width], centers.ravel(),
             _per_thruster(cfg.sigma, n, "sigma"), _per_thruster(cfg.gamma, n, "gamma"),
             _per_thruster(cfg.psi, n, "psi"),
+            _pack_fault_aware(cfg.fault_aware, ctx.sample_time),
         ])
+        if len(set(cfg.fault_aware.priority)) != 3:
+            raise ValueError("fault_aware.priority must name surge, sway and yaw once each")
         for name_, arr in (("observer.b", o.b), ("observer.epsilon", o.epsilon),
                            ("observer.gamma", o.gamma), ("delta", cfg.delta), ("a", cfg.a),
                            ("chi", cfg.chi)):
             if any(x <= 0 for x in arr):
                 raise ValueError(f"{name_} must be > 0")
         p = np.concatenate([pack_header(ctx), own])
-        s0 = np.zeros(STATE_BASE + 3 * n)
+        m = n + 3
+        s0 = np.zeros(STATE_BASE + 3 * n + m + m * m + 3 * n)
         s0[_S_THETA:_S_THETA + 3] = cfg.theta_hat0
         s0[STATE_BASE:STATE_BASE + n] = cfg.zeta_hat0
+        fa = STATE_BASE + 3 * n
+        s0[fa:fa + n] = 1.0  # identified effectiveness starts healthy
+        s0[fa + m:fa + m + m * m] = (np.eye(m) * cfg.fault_aware.p0).ravel()
         super().__init__(name, p, s0, n, diagnostic_names(n), cfg)
         self.variant = variant
 
@@ -238,6 +286,51 @@ def pefc_step(p, s, t, x, ref, cmd, diag):
     held = s[STATE_BASE + n:STATE_BASE + 2 * n]
     applied = s[STATE_BASE + 2 * n:STATE_BASE + 3 * n]
     first = s[_S_INIT] == 0.0
+    fq = q[off + 3 * n:off + 3 * n + _FA_LEN]
+    fa_id, fa_alloc, fa_latch, fa_obs = fq[0] > 0.0, fq[1] > 0.0, fq[2] > 0.0, fq[3] > 0.0
+    m_id = n + 3
+    fb = STATE_BASE + 3 * n
+    rls_theta = s[fb:fb + m_id]
+    rls_P = s[fb + m_id:fb + m_id + m_id * m_id].reshape((m_id, m_id))
+    latch_count = s[fb + m_id + m_id * m_id:fb + m_id + m_id * m_id + n]
+    latched = s[fb + m_id + m_id * m_id + n:fb + m_id + m_id * m_id + 2 * n]
+    applied_before = s[fb + m_id + m_id * m_id + 2 * n:fb + m_id + m_id * m_id + 3 * n]
+
+    # 0. PEFC-FA: identify the effectiveness from the last sample's response (RLS)
+    excited = False
+    for i in range(n):  # only a change of the held commands tells effectiveness from bias
+        if abs(applied[i] - applied_before[i]) >= fq[17]:
+            excited = True
+        applied_before[i] = applied[i]
+    if fa_id and not first and excited:
+        Phi = np.zeros((3, m_id))
+        y = np.zeros(3)
+        fprev = np.zeros(3)
+        hydrodynamic_forces(s[_S_PREV], s[_S_PREV + 1], s[_S_PREV + 2], plant, fprev)
+        for a in range(3):
+            y[a] = plant[a] * (x[3 + a] - s[_S_PREV + a]) / ts + fprev[a]
+            for i in range(n):
+                Phi[a, i] = gmat(p, n, a, i) * applied[i]
+            Phi[a, n + a] = fq[7]
+        rls_update(rls_theta, rls_P, Phi, y, fq[4], fq[6])
+        for i in range(n):
+            rls_theta[i] = min(max(rls_theta[i], 0.0), 1.0)
+        for a in range(3):  # a bias cannot explain the thrust away: bound it physically
+            rls_theta[n + a] = min(max(rls_theta[n + a], -fq[16]), fq[16])
+    zeta_eff = np.ones(n)
+    for i in range(n):
+        if fa_id:
+            zeta_eff[i] = max(rls_theta[i], fq[14])
+        if fa_latch and latched[i] == 0.0 and fa_id:
+            if rls_theta[i] < fq[8]:
+                if abs(applied[i]) > fq[10]:
+                    latch_count[i] += 1.0
+                    if latch_count[i] >= fq[9]:
+                        latched[i] = 1.0
+            else:
+                latch_count[i] = 0.0
+        if latched[i] > 0.0:
+            zeta_eff[i] = 0.0
 
     # 1. kinematic laws (Eqs. 5-7), accelerations by backward difference
     acc = np.zeros(3)
@@ -245,7 +338,7 @@ def pefc_step(p, s, t, x, ref, cmd, diag):
         for a in range(3):
             acc[a] = (x[3 + a] - s[_S_PREV + a]) / ts
     kin = np.zeros(KIN_SIZE)
-    kinematic_law(x, ref, p[2], p[3], p[4], p[5], acc, kin)
+    kinematic_law(x, ref, p[2], p[3], p[4], p[5], acc, kin, error_limits(p, n))
     if first:
         for a in range(3):
             s[_S_YHAT + a] = x[3 + a]  # observer starts on the measurement
@@ -311,7 +404,20 @@ def pefc_step(p, s, t, x, ref, cmd, diag):
         robust = -rob_term * ye[a] if sw_robust > 0.0 else rob_term * ye[a] * ye[a]
         tau[a] = m_a * (kin[6 + a] - d_use[a] + robust) - gain * ye[a] + up_scale * up
     L = np.zeros(n)
+    alloc_status = 0
+    if fa_alloc:  # PEFC-FA: least-|command| allocation on G diag(zeta_eff), exact P^-1
+        Gm = p[15 + 4 * n:15 + 7 * n].reshape((3, n))
+        prio = np.empty(3, dtype=np.int64)
+        for r in range(3):
+            prio[r] = int(fq[11 + r])
+        thr = np.zeros(n)
+        alloc_status = allocate_fault_aware(Gm, zeta_eff, tau, p[15:15 + n], prio, fq[8], thr,
+                                            fq[15])
+        for i in range(n):
+            L[i] = log_projection_inverse(min(max(thr[i], -p[15 + i]), p[15 + i]), p[15 + i])
     for i in range(n):
+        if fa_alloc:
+            break
         v = 0.0
         for a in range(3):
             v += gpinv(p, n, i, a) * tau[a]
@@ -344,6 +450,10 @@ def pefc_step(p, s, t, x, ref, cmd, diag):
             events[i] = 1.0
         n_ev = n
 
+    for i in range(n):  # a latched (dead) thruster is commanded 0, whatever the trigger holds
+        if latched[i] > 0.0:
+            held[i] = 0.0
+
     # 7. projection (Eq. 15) -> thruster command, and what the observer is told was applied
     a_model = np.zeros(3)
     for i in range(n):
@@ -355,7 +465,7 @@ def pefc_step(p, s, t, x, ref, cmd, diag):
         acc_a = 0.0
         for i in range(n):
             if sw_applied > 0.0:
-                u_i = applied[i]
+                u_i = applied[i] * (zeta_eff[i] if fa_obs else 1.0)
             else:  # printed Eq. 21: linearised input plus the additive fault term
                 u_i = p[15 + i] * (sigma[i] * held[i] + zeta_hat[i])
             acc_a += gmat(p, n, a, i) * u_i
@@ -388,11 +498,24 @@ def pefc_step(p, s, t, x, ref, cmd, diag):
     diag[6] = s[_S_THETA + 2]
     diag[7] = phi
     diag[8] = n_ev
+    diag[9] = alloc_status
     for i in range(n):
-        diag[9 + i] = zeta_hat[i]
-        diag[9 + n + i] = held[i]
-        diag[9 + 2 * n + i] = L[i]
-        diag[9 + 3 * n + i] = events[i]
+        diag[10 + i] = zeta_hat[i]
+        diag[10 + n + i] = held[i]
+        diag[10 + 2 * n + i] = L[i]
+        diag[10 + 3 * n + i] = events[i]
+        diag[10 + 4 * n + i] = zeta_eff[i]
+        diag[10 + 5 * n + i] = latched[i]
+
+
+def pefc_fa_defaults() -> PEFCConfig:
+    """PEFC-FA's defaults: PEFC's, with every fault-aware part on, the paper's zeta_hat term off
+    (the allocation carries the faults) and a quarter of the paper's delta (docs/pefc_fa.md)."""
+    return PEFCConfig(
+        delta=(3000.0, 2500.0, 4000.0),
+        fault_compensation=False,
+        fault_aware=FaultAwareConfig(identification=True, allocation=True, dead_latch=True,
+                                     observer_uses_identified=True))
 
 
 def _build(name: str, trigger: bool):
@@ -410,6 +533,8 @@ def _register() -> None:
     register("pefc", "pefc", _build("pefc", True),
              "the paper's PEFC: log projection, TSM observer, RBF-MLP, fault factors, event trigger")
     register("pfc", "pefc", _build("pfc", False), "PEFC without the event trigger ([controller.pefc] gains)")
+    register("pefc-fa", "pefc_fa", _build("pefc-fa", True),
+             "fault-aware PEFC: RLS effectiveness, least-|command| null-space allocation, dead-thruster latch")
 
 
 _register()
