@@ -1,0 +1,170 @@
+"""PEFC-FA blocks: identification, fault-aware allocation, latch; and the controller end to end."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.optimize import linprog
+
+from marine_ftc.controllers.fault_aware import allocate_fault_aware, rls_update, solve_min_l1
+from marine_ftc.scenario import builtin_scenario, validate_scenario
+from marine_ftc.simulate import simulate
+from marine_ftc.thrusters import PAPER_G
+
+LIM = np.full(4, 1000.0)
+
+
+def lp_min_l1(B, tau, lim):
+    """Reference: min sum|theta| s.t. B theta = tau, |theta| <= lim, as an LP (theta = p - q)."""
+    n = B.shape[1]
+    c = np.ones(2 * n)
+    A_eq = np.hstack([B, -B])
+    res = linprog(c, A_eq=A_eq, b_eq=tau, bounds=[(0, lim[i % n]) for i in range(2 * n)],
+                  method="highs")
+    return res
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.floats(0.2, 1.0), min_size=4, max_size=4),
+       st.lists(st.floats(-800, 800), min_size=3, max_size=3))
+def test_null_space_solver_matches_linprog(zeta, tau):
+    zeta = np.array(zeta)
+    tau = np.array(tau)
+    B = PAPER_G * zeta
+    out = np.zeros(4)
+    ok = solve_min_l1(B, np.arange(4), 4, tau, LIM, out)
+    ref = lp_min_l1(B, tau, LIM)
+    assert ok == (ref.status == 0)
+    if ok:
+        np.testing.assert_allclose(B @ out, tau, atol=1e-6)
+        assert np.abs(out).sum() == pytest.approx(ref.fun, rel=1e-7, abs=1e-6)
+        assert np.all(np.abs(out) <= 1000 + 1e-6)
+
+
+def test_l2_term_makes_allocation_continuous():
+    zeta = np.array([0.5, 0.7, 1.0, 0.9])
+    B = PAPER_G * zeta
+    taus = [np.array([200.0, 100.0 * np.sin(t), 300.0 * np.cos(t)]) for t in np.linspace(0, 6.3, 1261)]
+    jumps = {}
+    for l2 in (0.0, 0.01):
+        prev = None
+        worst = 0.0
+        for tau in taus:
+            out = np.zeros(4)
+            solve_min_l1(B, np.arange(4), 4, tau, LIM, out, l2)
+            if prev is not None:
+                worst = max(worst, np.abs(out - prev).max())
+            prev = out
+        jumps[l2] = worst
+    assert jumps[0.01] < 10.0  # N per step of a demand moving by < 1.5 N
+
+
+def test_l2_term_picks_the_symmetric_split_of_a_degenerate_l1_optimum():
+    # pure surge on a healthy vehicle: every split theta = (a, b, -b, -a) with a + b fixed is
+    # L1-optimal; the quadratic term selects the even one
+    out = np.zeros(4)
+    solve_min_l1(PAPER_G.copy(), np.arange(4), 4, np.array([200.0, 0.0, 0.0]), LIM, out, 0.01)
+    np.testing.assert_allclose(np.abs(out), np.full(4, 200.0 / (4 * PAPER_G[0, 0])), rtol=1e-9)
+
+
+def test_dead_thruster_gets_nothing_and_square_system_is_solved():
+    zeta = np.array([0.5, 0.5, 0.0, 1.0])
+    tau = np.array([150.0, 20.0, -10.0])
+    out = np.zeros(4)
+    status = allocate_fault_aware(PAPER_G, zeta, tau, LIM, np.array([0, 2, 1]), 0.05, out, 0.0)
+    assert status == 0
+    assert out[2] == 0.0
+    np.testing.assert_allclose((PAPER_G * zeta) @ out, tau, atol=1e-9)
+
+
+def test_infeasible_demand_keeps_surge_first():
+    zeta = np.array([0.3, 0.5, 0.0, 1.0])  # thruster 3 dead, 1 weak
+    B = PAPER_G * zeta
+    surge_only = np.zeros(4)
+    assert solve_min_l1(B, np.array([0, 1, 3]), 3, np.array([300.0, 0.0, 0.0]), LIM, surge_only)
+    tau = np.array([300.0, 900.0, 700.0])
+    probe = np.zeros(4)
+    assert not solve_min_l1(B, np.array([0, 1, 3]), 3, tau, LIM, probe)  # infeasible as a whole
+    out = np.zeros(4)
+    status = allocate_fault_aware(PAPER_G, zeta, tau, LIM, np.array([0, 2, 1]), 0.05, out, 0.0)
+    assert status == 1
+    produced = (PAPER_G * zeta) @ out
+    assert produced[0] == pytest.approx(300.0, rel=1e-6)  # surge kept whole
+    assert np.all(np.abs(out) <= 1000 + 1e-6)
+
+
+def test_rls_recovers_effectiveness_and_bias():
+    rng = np.random.default_rng(1)
+    zeta = np.array([0.3, 0.5, 0.0, 1.0])
+    bias = np.array([40.0, -25.0, 10.0])
+    m = 7
+    theta = np.r_[np.ones(4), np.zeros(3)]
+    P = np.eye(m) * 0.01
+    for _ in range(3000):
+        u = rng.uniform(-300, 300, 4)
+        Phi = np.zeros((3, m))
+        Phi[:, :4] = PAPER_G * u
+        Phi[:, 4:] = np.eye(3) * 100.0
+        y = (PAPER_G * zeta) @ u + bias + rng.normal(0, 1.0, 3)
+        rls_update(theta, P, Phi, y, 0.99, 0.1)
+    np.testing.assert_allclose(theta[:4], zeta, atol=0.02)
+    np.testing.assert_allclose(theta[4:] * 100.0, bias, atol=3.0)
+
+
+def _paper(**over):
+    d = builtin_scenario("paper").model_dump(mode="json")
+    for k, v in over.items():
+        node = d
+        ks = k.split(".")
+        for kk in ks[:-1]:
+            node = node[kk]
+        node[ks[-1]] = v
+    return validate_scenario(d)
+
+
+@pytest.fixture(scope="module")
+def fa_run():
+    return simulate(_paper(**{"simulation.duration": 80.0}), controller="pefc-fa")
+
+
+def test_identifies_the_papers_faults(fa_run):
+    ds = fa_run.dataset
+    late = ds["time"].values > 60
+    z = np.stack([ds[f"diag_zeta_id_{i}"].values[late] for i in range(1, 5)], 1).mean(0)
+    assert abs(z[1] - 0.5) < 0.12  # thruster 2: 50 % loss
+    assert z[2] < 0.15  # thruster 3 stuck: effectiveness 0
+    assert z[3] > 0.8  # thruster 4 healthy
+    assert 0.25 < z[0] < 0.75  # thruster 1: flickering contact, mean 0.5
+
+
+def test_stuck_thruster_is_no_longer_commanded(fa_run):
+    ds = fa_run.dataset
+    late = ds["time"].values > 60
+    assert np.abs(ds["command"].values[late, 2]).mean() < 5.0
+    assert not fa_run.diverged
+    assert fa_run.metrics["rms_position_error_steady"] < 0.1
+
+
+def test_latch_counts_only_commanded_samples(fa_run):
+    # thruster 1 interrupted but never commanded (zeta_floor keeps it in the allocation, so it
+    # is commanded); with commanded_min above theta_max no sample counts and nothing latches
+    sc = _paper(**{"simulation.duration": 50.0, "controller.pefc_fa.fault_aware.commanded_min": 2000.0})
+    res = simulate(sc, controller="pefc-fa")
+    assert np.all(res.dataset["diag_latched_3"].values == 0)  # stuck, but no sample counted
+    ds = fa_run.dataset
+    assert ds["diag_latched_3"].values[-1] == 1.0  # the stuck thruster is latched
+    assert np.all(ds["diag_latched_1"].values == 0)  # the flickering (poor-contact) one is not
+
+
+def test_every_switch_off_is_plain_pefc_structure():
+    sc = _paper(**{"simulation.duration": 5.0, "simulation.transient": 1.0, "faults": []})
+    d = sc.model_dump(mode="json")
+    d["controller"]["pefc"] = d["controller"]["pefc_fa"]
+    for k in d["controller"]["pefc"]["fault_aware"]:
+        if isinstance(d["controller"]["pefc"]["fault_aware"][k], bool):
+            d["controller"]["pefc"]["fault_aware"][k] = False
+    a = simulate(validate_scenario(d), controller="pefc").dataset
+    d2 = sc.model_dump(mode="json")
+    d2["controller"]["pefc_fa"] = d["controller"]["pefc"]
+    b = simulate(validate_scenario(d2), controller="pefc-fa").dataset
+    np.testing.assert_array_equal(a["command"].values, b["command"].values)
