@@ -142,6 +142,9 @@ def kernel_integrate(
         np.zeros(n),
         np.zeros(n),
         np.zeros(3),
+        np.zeros(n),
+        np.zeros(n),
+        np.zeros(n),
     )
     return x
 

@@ -20,26 +20,30 @@ Along a scenario's reference, on the controller sample grid ``t_j = j * sample_t
    For a vehicle whose ``G`` has a one-dimensional null space (the paper's four thrusters),
    ``U = G^+ tau + z n`` and the cost is convex piecewise linear in ``z``: the exact minimum is
    at a breakpoint or an end of the feasible ``z`` interval (:func:`min_l1_on_line`).  Other
-   vehicles, and the samples where no allocation reaches ``tau_req``, go to a batched linear
-   program (scipy's HiGHS, :func:`min_l1_lp`).
+   vehicles go to a batched linear program (scipy's HiGHS, :func:`min_l1_lp`), which the tests
+   also use as the oracle of the exact solvers.
 3. **Infeasible samples** (no allocation produces ``tau_req``: the box is too small, or the
    working thrusters have rank < 3): the least-violation allocation, lexicographically
-   ``min |tau_req - G U|_1`` (N and N m added as numbers) then least cost.
+   ``min |tau_req - G U|_1`` (N and N m added as numbers), then least cost; exact by vertex
+   enumeration for four thrusters (:func:`least_violation_4`), by two LPs otherwise.
 
 Two bounds (N s, totals and per thruster, both readings):
 
 - **strict**: ``sum_j cost(U_j) * Ts``; the force an infeasible sample cannot produce is simply
-  dropped, and the reference's velocity jumps are free velocity steps.
-- **consistent**: what a vehicle starting from the scenario's initial state must pay on top:
-  the impulse ``M (Y_ref(0) - Y(0))`` to reach the reference velocity, the impulse
-  ``M dY`` of every velocity jump of the reference, and the impulse each infeasible interval
-  left unpaid (``int (tau_req - G U) dt``), each delivered at the cheapest sample of the next
-  feasible stretch as ``min sum_i cost_i |w_i|`` s.t. ``G w = J`` (no box: an impulse can be
-  spread over time).  Simplifications, all of which keep it below what a real vehicle pays:
-  the extra impulses are costed as separate pulses (never cancelled against the force the
-  reference needs at that moment); a position error left behind costs nothing (it can be
-  removed arbitrarily slowly); the drag and Coriolis change while off the reference is ignored;
-  linear impulses are carried between frames as world-frame vectors.
+  dropped, and the reference's velocity jumps are free velocity steps.  No allocation that
+  produces ``tau_req`` wherever it can is cheaper.
+- **consistent**: the strict bound plus what a vehicle starting from the scenario's initial
+  state must also pay: the impulse ``M (Y_ref(0) - Y(0))`` to reach the reference velocity, the
+  impulse ``M dY`` of every velocity jump of the reference, and the impulse each infeasible
+  interval left unproduced (``int (tau_req - G U) dt``).  Each is paid at the cheapest
+  feasible sample within ``payback_window`` after it is needed (and before the next infeasible
+  interval) as a pulse ``min sum_i cost_i |w_i|`` s.t. ``G w = J`` with the working thrusters
+  unbounded (an impulse can be spread over time).  Simplifications that keep it low: a
+  position error left behind costs nothing (it can be removed arbitrarily slowly), the change
+  of drag and Coriolis forces while off the reference is ignored, the thrust limits do not
+  bind the pulses, linear impulses are carried between frames as world-frame vectors.  One
+  simplification can go the other way: a pulse is costed on its own, not merged with the force
+  the reference needs at that sample (merged, a pulse that opposes that force costs less).
 
 Neither bound says what a tracking controller *must* spend (one that tracks worse can spend
 less); they are what exact tracking costs, which is the yardstick for a controller that tracks.
@@ -49,7 +53,7 @@ from __future__ import annotations
 
 import math
 import time as _time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
@@ -62,18 +66,25 @@ from marine_ftc.vehicle import hydrodynamic_forces_vec
 FORCE_TOL = 1e-6
 #: velocity change per sample (m/s, rad/s) beyond the integrated acceleration that counts as a jump
 JUMP_TOL = 1e-4
+#: allocation problems per HiGHS call
+LP_CHUNK = 1000
 
 
 @dataclass(frozen=True)
 class Impulse:
-    """An impulse the consistent bound pays on top of the strict one."""
+    """An impulse the consistent bound pays on top of the strict one.
+
+    Impulses are body-frame vectors at ``time`` (N s, N s, N m s).  For a deficit the two
+    readings may leave different force unproduced, hence one vector per reading.
+    """
 
     kind: str  # "initial", "jump" or "deficit"
     time: float  # s, when the need arises (for a deficit: the end of its infeasible interval)
-    impulse: np.ndarray  # (3,) N s, N s, N m s, body frame at time ``time``
+    impulse_applied: np.ndarray  # (3,)
+    impulse_command: np.ndarray  # (3,)
     cost_applied: float  # N s
     cost_command: float  # N s
-    paid_at_applied: float  # s, the sample whose fault state was cheapest (nan: not payable)
+    paid_at_applied: float  # s, the sample it is paid at (nan: not payable within the run)
     paid_at_command: float
 
 
@@ -99,6 +110,8 @@ class LowerBound:
     feasible: np.ndarray  # (N,) bool
     thrust_applied: np.ndarray  # (N, n) U of the applied-optimal allocation
     thrust_command: np.ndarray  # (N, n) theta of the command-optimal allocation
+    cost_applied: np.ndarray  # (N,) sum |U| of the applied-optimal allocation, N
+    cost_command: np.ndarray  # (N,) sum |theta| of the command-optimal allocation, N
     residual_applied: np.ndarray  # (N, 3) tau_req - G U of the applied-optimal allocation
     residual_command: np.ndarray  # (N, 3)
     zeta: np.ndarray
@@ -108,7 +121,6 @@ class LowerBound:
     body_velocity: np.ndarray  # (N, 3) reference u, v, r
     solver: str = "1d"
     wall_time_s: float = 0.0
-    extra: dict = field(default_factory=dict)
 
     @property
     def infeasible_duration(self) -> float:
@@ -154,7 +166,7 @@ def min_l1_on_line(Up, nvec, lo, hi, w, o, tol: float = 1e-9):
     Returns ``(U (B, n), cost (B,), feasible (B,))``; infeasible rows have cost ``inf``.
     """
     Up = np.asarray(Up, float)
-    B, n = Up.shape
+    B = Up.shape[0]
     nz = np.abs(nvec) > 0
     with np.errstate(divide="ignore", invalid="ignore"):
         a = (lo - Up) / np.where(nz, nvec, 1.0)
@@ -164,7 +176,7 @@ def min_l1_on_line(Up, nvec, lo, hi, w, o, tol: float = 1e-9):
         bp = (o - Up) / np.where(nz, nvec, 1.0)
     # a component the line does not move must already be inside its box
     scale = 1.0 + np.abs(Up)
-    fixed_ok = np.all(~nz | ((Up >= lo - tol * scale) & (Up <= hi + tol * scale)), axis=1)
+    fixed_ok = np.all(nz | ((Up >= lo - tol * scale) & (Up <= hi + tol * scale)), axis=1)
     zl = np.where(nz, zl, -np.inf)
     zh = np.where(nz, zh, np.inf)
     zlo = zl.max(axis=1)
@@ -243,9 +255,7 @@ def _lp_blocks(G, tau, lo, hi, w, o, rmax=None):
                                -np.ones(B * n), np.ones(6 * B)])
         A_ub = coo_matrix((vals, (rows, cols)), shape=(B * nr, B * nv)).tocsr()
         b_ub = np.concatenate([o, -o, rmax[:, None]], axis=1).ravel()
-    bounds = np.stack([lb.ravel(), ub.ravel()], axis=1)
-    bounds = [(lo_, None if not math.isfinite(hi_) else hi_) if math.isfinite(lo_)
-              else (None, None if not math.isfinite(hi_) else hi_) for lo_, hi_ in bounds]
+    bounds = np.stack([lb.ravel(), ub.ravel()], axis=1)  # +-inf: unbounded (scipy >= 1.11)
     res = linprog(c.ravel(), A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=b_eq, bounds=bounds,
                   method="highs")
     if res.status != 0:
@@ -264,37 +274,186 @@ def min_l1_lp(G, tau, lo, hi, w, o):
     """
     tau = np.atleast_2d(np.asarray(tau, float))
     lo, hi, w, o = (np.atleast_2d(np.asarray(a, float)) for a in (lo, hi, w, o))
-    _, r1, _ = _lp_blocks(G, tau, lo, hi, w, o)
-    rstar = np.abs(r1).sum(axis=1)
-    rmax = rstar + FORCE_TOL * (1.0 + np.abs(tau).sum(axis=1))
-    U, r2, _ = _lp_blocks(G, tau, lo, hi, w, o, rmax=rmax)
+    U = np.zeros((tau.shape[0], np.shape(G)[1]))
+    r2 = np.zeros_like(tau)
+    for a in range(0, tau.shape[0], LP_CHUNK):  # HiGHS time grows faster than the block count
+        sl = slice(a, a + LP_CHUNK)
+        _, r1, _ = _lp_blocks(G, tau[sl], lo[sl], hi[sl], w[sl], o[sl])
+        scale = 1.0 + np.abs(tau[sl]).sum(axis=1)
+        for slack in (1e-9, FORCE_TOL):  # as tight as HiGHS allows: slack buys cost
+            try:
+                U[sl], r2[sl], _ = _lp_blocks(G, tau[sl], lo[sl], hi[sl], w[sl], o[sl],
+                                              rmax=np.abs(r1).sum(axis=1) + slack * scale + 1e-7)
+                break
+            except RuntimeError:
+                if slack == FORCE_TOL:
+                    raise
     cost = np.sum(w * np.abs(U - o), axis=1)
     return U, cost, r2
+
+
+@njit(cache=True)
+def least_violation_4(G, tau, lo, hi, w, o, U_out, r_out):
+    """Exact lexicographic ``min |tau - G U|_1``, then ``min sum_i w_i |U_i - o_i|``, n = 4.
+
+    For each row ``b`` of ``tau`` (B, 3) over the box ``lo[b] <= U <= hi[b]``.  Both objectives
+    are piecewise linear, so the optimum is at a vertex of the arrangement of the hyperplanes
+    ``U_i in {lo_i, hi_i, o_i}`` and ``(tau - G U)_a = 0``: every choice of fixed thrusters and
+    as many zero residual rows as there are free thrusters is solved (at most 256 x 3 tiny
+    Cramer systems) and the lexicographically best point inside the box is kept.
+    """
+    n = 4
+    val = np.empty(n)
+    U = np.empty(n)
+    free = np.empty(n, np.int64)
+    rows = np.empty(3, np.int64)
+    M = np.empty((3, 3))
+    rhs = np.empty(3)
+    sol = np.empty(3)
+    bestU = np.empty(n)
+    for b in range(tau.shape[0]):
+        scale = 1.0 + abs(tau[b, 0]) + abs(tau[b, 1]) + abs(tau[b, 2])
+        tol = 1e-9 * scale
+        best_l1 = np.inf
+        best_c = np.inf
+        for code in range(4 ** n):
+            c = code
+            nf = 0
+            ok = True
+            for i in range(n):
+                st = c % 4
+                c //= 4
+                if st == 0:
+                    free[nf] = i
+                    nf += 1
+                elif st == 1:
+                    val[i] = lo[b, i]
+                elif st == 2:
+                    val[i] = hi[b, i]
+                else:
+                    if o[b, i] < lo[b, i] or o[b, i] > hi[b, i]:
+                        ok = False
+                    val[i] = o[b, i]
+            if not ok or nf > 3:
+                continue
+            for mask in range(8):
+                nr = 0
+                for a in range(3):
+                    if (mask >> a) & 1:
+                        rows[nr] = a
+                        nr += 1
+                if nr != nf:
+                    continue
+                for p in range(nf):
+                    acc = tau[b, rows[p]]
+                    for i in range(n):
+                        is_free = False
+                        for q in range(nf):
+                            if free[q] == i:
+                                is_free = True
+                        if not is_free:
+                            acc -= G[rows[p], i] * val[i]
+                    rhs[p] = acc
+                    for q in range(nf):
+                        M[p, q] = G[rows[p], free[q]]
+                if nf == 1:
+                    if abs(M[0, 0]) < 1e-12:
+                        continue
+                    sol[0] = rhs[0] / M[0, 0]
+                elif nf == 2:
+                    det = M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0]
+                    if abs(det) < 1e-12:
+                        continue
+                    sol[0] = (rhs[0] * M[1, 1] - M[0, 1] * rhs[1]) / det
+                    sol[1] = (M[0, 0] * rhs[1] - rhs[0] * M[1, 0]) / det
+                elif nf == 3:
+                    det = (M[0, 0] * (M[1, 1] * M[2, 2] - M[1, 2] * M[2, 1])
+                           - M[0, 1] * (M[1, 0] * M[2, 2] - M[1, 2] * M[2, 0])
+                           + M[0, 2] * (M[1, 0] * M[2, 1] - M[1, 1] * M[2, 0]))
+                    if abs(det) < 1e-12:
+                        continue
+                    for q in range(3):
+                        # Cramer: replace column q by rhs
+                        m00 = rhs[0] if q == 0 else M[0, 0]
+                        m10 = rhs[1] if q == 0 else M[1, 0]
+                        m20 = rhs[2] if q == 0 else M[2, 0]
+                        m01 = rhs[0] if q == 1 else M[0, 1]
+                        m11 = rhs[1] if q == 1 else M[1, 1]
+                        m21 = rhs[2] if q == 1 else M[2, 1]
+                        m02 = rhs[0] if q == 2 else M[0, 2]
+                        m12 = rhs[1] if q == 2 else M[1, 2]
+                        m22 = rhs[2] if q == 2 else M[2, 2]
+                        sol[q] = (m00 * (m11 * m22 - m12 * m21) - m01 * (m10 * m22 - m12 * m20)
+                                  + m02 * (m10 * m21 - m11 * m20)) / det
+                for i in range(n):
+                    U[i] = val[i]
+                inside = True
+                for q in range(nf):
+                    i = free[q]
+                    x = sol[q]
+                    btol = 1e-9 * (1.0 + abs(lo[b, i]) + abs(hi[b, i]))
+                    if x < lo[b, i] - btol or x > hi[b, i] + btol:
+                        inside = False
+                    U[i] = min(max(x, lo[b, i]), hi[b, i])
+                if not inside:
+                    continue
+                l1 = 0.0
+                for a in range(3):
+                    acc = tau[b, a]
+                    for i in range(n):
+                        acc -= G[a, i] * U[i]
+                    l1 += abs(acc)
+                cost = 0.0
+                for i in range(n):
+                    cost += w[b, i] * abs(U[i] - o[b, i])
+                take = l1 < best_l1 - tol
+                if not take and l1 <= best_l1 + tol and cost < best_c:
+                    take = True
+                    l1 = min(l1, best_l1)
+                if take:
+                    best_l1 = l1
+                    best_c = cost
+                    for i in range(n):
+                        bestU[i] = U[i]
+        for i in range(n):
+            U_out[b, i] = bestU[i]
+        for a in range(3):
+            acc = tau[b, a]
+            for i in range(n):
+                acc -= G[a, i] * bestU[i]
+            r_out[b, a] = acc
 
 
 def allocate(G, tau, lo, hi, w, o, method: str = "auto"):
     """Min-cost allocation for each row of ``tau``, least violation where none is exact.
 
-    ``method``: ``"auto"`` (exact 1-D null-space solver when ``G`` has a 1-D null space, LP for
-    the infeasible rows and otherwise), ``"lp"`` (LP for every row).
-    Returns ``(U, cost, residual, feasible)``.
+    ``method``: ``"auto"`` (for a 1-D null space of ``G``: :func:`min_l1_on_line`, and
+    :func:`least_violation_4` for the rows it finds infeasible; otherwise LP), ``"lp"`` (HiGHS
+    for every row).  Returns ``(U, cost, residual, feasible)``.
     """
-    G = np.asarray(G, float)
+    G = np.ascontiguousarray(G, dtype=float)
     tau = np.atleast_2d(np.asarray(tau, float))
-    B = tau.shape[0]
     N = null_space(G)
     if method == "auto" and N.shape[1] == 1:
-        nvec = N[:, 0]
         Up = tau @ np.linalg.pinv(G).T
-        U, cost, feas = min_l1_on_line(Up, nvec, lo, hi, w, o)
+        U, cost, feas = min_l1_on_line(Up, N[:, 0], lo, hi, w, o)
         residual = np.zeros_like(tau)
         bad = np.flatnonzero(~feas)
         if bad.size:
-            Ub, cb, rb = min_l1_lp(G, tau[bad], lo[bad], hi[bad], w[bad], o[bad])
-            U[bad], cost[bad], residual[bad] = Ub, cb, rb
+            Ub = np.zeros((bad.size, G.shape[1]))
+            rb = np.zeros((bad.size, 3))
+            least_violation_4(G, np.ascontiguousarray(tau[bad]), np.ascontiguousarray(lo[bad]),
+                              np.ascontiguousarray(hi[bad]), np.ascontiguousarray(w[bad]),
+                              np.ascontiguousarray(o[bad]), Ub, rb)
+            U[bad], residual[bad] = Ub, rb
+            cost[bad] = np.sum(w[bad] * np.abs(Ub - o[bad]), axis=1)
+            # rows the line solver rejected by a hair are produced after all
+            feas[bad] = np.abs(rb).sum(axis=1) <= FORCE_TOL * (1.0 + np.abs(tau[bad]).sum(axis=1))
         return U, cost, residual, feas
+    elif method not in ("auto", "lp"):
+        raise ValueError(f"unknown method '{method}' (auto | lp)")
     U, cost, residual = min_l1_lp(G, tau, lo, hi, w, o)
-    feas = np.abs(residual).sum(axis=1) <= FORCE_TOL * (1.0 + np.abs(tau).sum(axis=1)) * 10
+    feas = np.abs(residual).sum(axis=1) <= 10 * FORCE_TOL * (1.0 + np.abs(tau).sum(axis=1))
     return U, cost, residual, feas
 
 
@@ -342,26 +501,27 @@ def _rot_to_body(psi, Jw):
 
 # ----------------------------------------------------------------------------- the bound
 
-def lower_bound(scenario, *, method: str = "auto") -> LowerBound:
+def lower_bound(scenario, *, method: str = "auto", payback_window: float = 1.0) -> LowerBound:
     """Strict and consistent thrust lower bounds of a :class:`~marine_ftc.scenario.Scenario`.
 
     Uses the fault tables, disturbance tables and seeds that a run of ``scenario`` uses
     (:func:`~marine_ftc.scenario.compile_scenario`).  ``method``: ``"auto"`` or ``"lp"``
-    (see :func:`allocate`).
+    (see :func:`allocate`).  ``payback_window`` (s): an impulse of the consistent bound is
+    paid at the cheapest feasible sample within this time after it is needed (and before the
+    next infeasible interval).
     """
     from marine_ftc.scenario import compile_scenario
 
+    if payback_window < 0:
+        raise ValueError("payback_window must be >= 0")
     t_start = _time.perf_counter()
-    inp = compile_scenario(scenario)
+    inp = compile_scenario(scenario, controller="baseline")  # only its tables are used
     N = inp.n_ticks
     ts = inp.n_sub * inp.dt
-    G = inp.G
+    G = np.ascontiguousarray(inp.G, dtype=float)
     n = G.shape[1]
-    tmax = inp.theta_max
     plant = inp.plant
-    zeta = np.ones((N, n))
-    chi = np.zeros((N, n))
-    ths = np.zeros((N, n))
+    zeta, chi, ths = np.ones((N, n)), np.zeros((N, n)), np.zeros((N, n))
     dist = np.zeros((N, 3))
     f, d = inp.faults, inp.dist
     _sample_faults_and_current(N, inp.n_sub, inp.dt, f.ints, f.reals, f.draws, d.coef, d.noise,
@@ -370,87 +530,47 @@ def lower_bound(scenario, *, method: str = "auto") -> LowerBound:
     Y, dY = reference_body_motion(ref)
     tau = plant[:3] * dY + hydrodynamic_forces_vec(Y[:, 0], Y[:, 1], Y[:, 2], plant) - dist
 
-    # the allocation box in U-space and the two cost readings
+    # the allocation box in U-space (Eq. 13 with |theta| <= theta_max) and the two readings
     offset = chi * ths
-    lo = offset - zeta * tmax
-    hi = offset + zeta * tmax
+    lo = offset - zeta * inp.theta_max
+    hi = offset + zeta * inp.theta_max
     alive = zeta > 0
-    w_app, o_app = np.ones((N, n)), np.zeros((N, n))
+    w_app = np.ones((N, n))
     w_cmd = np.where(alive, 1.0 / np.where(alive, zeta, 1.0), 0.0)
-    o_cmd = offset
-    U_a, _, res_a, feas_a = allocate(G, tau, lo, hi, w_app, o_app, method)
-    U_c, _, res_c, feas_c = allocate(G, tau, lo, hi, w_cmd, o_cmd, method)
+    U_a, cost_a, res_a, feas_a = allocate(G, tau, lo, hi, w_app, np.zeros((N, n)), method)
+    U_c, cost_c, res_c, feas_c = allocate(G, tau, lo, hi, w_cmd, offset, method)
     feasible = feas_a & feas_c
     theta_c = np.where(alive, (U_c - offset) / np.where(alive, zeta, 1.0), 0.0)
-
     strict_app_pt = np.abs(U_a).sum(axis=0) * ts
     strict_cmd_pt = np.abs(theta_c).sum(axis=0) * ts
     runs = _runs(~feasible)
-    intervals = [(float(a * ts), float(b * ts)) for a, b in runs]
 
-    # impulses of the consistent bound
-    events = []  # (kind, index where the need arises, J body-frame at that index)
-    Y0 = np.asarray(inp.x0, float)
-    v0w = _rot_to_world(Y0[2], np.array([Y0[3], Y0[4], Y0[5]]))
-    vrw = np.array([ref[0, 3], ref[0, 4], ref[0, 5]])
-    J0 = plant[:3] * _rot_to_body(ref[0, 2], vrw - v0w)
-    events.append(("initial", 0, J0))
-    Vw = ref[:, 3:6]
-    Aw = ref[:, 6:9]
-    jump = Vw[1:] - Vw[:-1] - 0.5 * (Aw[1:] + Aw[:-1]) * ts
-    for j in np.flatnonzero(np.abs(jump).max(axis=1) > JUMP_TOL):
-        events.append(("jump", int(j + 1), plant[:3] * _rot_to_body(ref[j + 1, 2], jump[j])))
+    # impulses of the consistent bound: (kind, sample where the need arises, J_app, J_cmd),
+    # body frame at that sample
     psi = ref[:, 2]
-    for kind_res, res in (("a", res_a), ("c", res_c)):
-        for a, b in runs:
-            c_, s_ = np.cos(psi[a:b]), np.sin(psi[a:b])
-            r = res[a:b]
-            Jw = np.array([np.sum(c_ * r[:, 0] - s_ * r[:, 1]), np.sum(s_ * r[:, 0] + c_ * r[:, 1]),
-                           np.sum(r[:, 2])]) * ts
-            events.append(("deficit_" + kind_res, int(b), _rot_to_body(psi[min(b, N - 1)], Jw)
-                           if b < N else Jw))
-
-    # each impulse: cheapest sample of the feasible stretch at or after it
-    starts = np.array([a for a, _ in runs] + [N])
-    impulses = []
-    cons_app_pt = strict_app_pt.copy()
-    cons_cmd_pt = strict_cmd_pt.copy()
-    inf = np.full((1, n), np.inf)
-    for kind, j, J in events:
-        if j >= N:
-            continue
-        k0 = j
-        while k0 < N and not feasible[k0]:
-            k0 += 1
-        if k0 >= N:
-            continue
-        k1 = int(starts[starts > k0].min())
-        idx = np.arange(k0, k1)
-        Jw = _rot_to_world(psi[j], J)
-        Jb = np.stack([_rot_to_body(psi[k], Jw) for k in idx]) if kind != "initial" or True \
-            else None
-        lo_i = np.where(alive[idx], -inf, 0.0)
-        hi_i = np.where(alive[idx], inf, 0.0)
-        zeros = np.zeros((idx.size, n))
-        readings = {}
-        for name, wts in (("applied", np.where(alive[idx], 1.0, 0.0)), ("command", w_cmd[idx])):
-            if kind.startswith("deficit_") and kind[-1] != name[0]:
-                continue
-            Wi, ci, _, fi = _impulse_cost(G, Jb, lo_i, hi_i, wts, zeros, method)
-            if not np.any(fi):
-                readings[name] = (0.0, math.nan, np.zeros(n), 1.0)
-                continue
-            best = int(np.argmin(np.where(fi, ci, np.inf)))
-            zrow = zeta[idx[best]]
-            per = np.abs(Wi[best]) if name == "applied" else \
-                np.where(zrow > 0, np.abs(Wi[best]) / np.where(zrow > 0, zrow, 1.0), 0.0)
-            readings[name] = (float(ci[best]), float(idx[best] * ts), per, 1.0)
-        base_kind = "deficit" if kind.startswith("deficit") else kind
-        ca = readings.get("applied", (0.0, math.nan, np.zeros(n), 0.0))
-        cc = readings.get("command", (0.0, math.nan, np.zeros(n), 0.0))
-        cons_app_pt += ca[2]
-        cons_cmd_pt += cc[2]
-        impulses.append(Impulse(base_kind, float(j * ts), J, ca[0], cc[0], ca[1], cc[1]))
+    x0 = np.asarray(inp.x0, float)
+    J0 = plant[:3] * _rot_to_body(psi[0], ref[0, 3:6] - _rot_to_world(x0[2], x0[3:6]))
+    events = [("initial", 0, J0, J0)]
+    Vw, Aw = ref[:, 3:6], ref[:, 6:9]
+    # velocity change between samples that the accelerations do not explain; a kink of the
+    # acceleration inside a sample leaves up to |delta a| Ts / 2, which is not a jump
+    jump = Vw[1:] - Vw[:-1] - 0.5 * (Aw[1:] + Aw[:-1]) * ts
+    jump = np.where(np.abs(jump) > JUMP_TOL + np.abs(Aw[1:] - Aw[:-1]) * ts, jump, 0.0)
+    for j in np.flatnonzero(np.any(jump != 0.0, axis=1)):
+        Jj = plant[:3] * _rot_to_body(psi[j + 1], jump[j])
+        events.append(("jump", int(j + 1), Jj, Jj))
+    cum_a, cum_c = (np.concatenate([np.zeros((1, 3)), np.cumsum(_to_world(psi, r), axis=0)])
+                    for r in (res_a, res_c))
+    for a, b in runs:  # the impulse each infeasible interval leaves unproduced
+        at = psi[min(b, N - 1)]
+        events.append(("deficit", int(b), _rot_to_body(at, (cum_a[b] - cum_a[a]) * ts),
+                       _rot_to_body(at, (cum_c[b] - cum_c[a]) * ts)))
+    pay_a, pay_c = _pay_impulses(events, G, psi, feasible, alive, w_cmd, zeta, ts,
+                                 payback_window, method)
+    impulses = [Impulse(kind, j * ts, Ja, Jc, pa[0], pc[0], pa[1], pc[1])
+                for (kind, j, Ja, Jc), pa, pc in zip(events, pay_a, pay_c, strict=True)]
+    cons_app_pt = strict_app_pt + sum((pa[2] for pa in pay_a), np.zeros(n))
+    cons_cmd_pt = strict_cmd_pt + sum((pc[2] for pc in pay_c), np.zeros(n))
 
     lb = LowerBound(
         scenario_name=getattr(scenario, "name", ""), sample_time=ts,
@@ -458,25 +578,87 @@ def lower_bound(scenario, *, method: str = "auto") -> LowerBound:
         consistent_applied=float(cons_app_pt.sum()), consistent_command=float(cons_cmd_pt.sum()),
         strict_applied_per_thruster=strict_app_pt, strict_command_per_thruster=strict_cmd_pt,
         consistent_applied_per_thruster=cons_app_pt, consistent_command_per_thruster=cons_cmd_pt,
-        infeasible_intervals=intervals, impulses=impulses,
-        time=np.arange(N) * ts, tau_required=tau, feasible=feasible, thrust_applied=U_a,
-        thrust_command=theta_c, residual_applied=res_a, residual_command=res_c, zeta=zeta,
-        chi=chi, theta_s=ths, disturbance=dist, body_velocity=Y,
+        infeasible_intervals=[(round(a * ts, 9), round(b * ts, 9)) for a, b in runs],
+        impulses=impulses, time=np.arange(N) * ts, tau_required=tau, feasible=feasible,
+        thrust_applied=U_a, thrust_command=theta_c, cost_applied=cost_a, cost_command=cost_c,
+        residual_applied=res_a, residual_command=res_c, zeta=zeta, chi=chi, theta_s=ths,
+        disturbance=dist, body_velocity=Y,
         solver="1d" if (method == "auto" and null_space(G).shape[1] == 1) else "lp",
     )
     lb.wall_time_s = _time.perf_counter() - t_start
     return lb
 
 
-def _impulse_cost(G, J, lo, hi, w, o, method):
-    """Cost of delivering impulses ``J`` (B, 3) with unbounded (alive) or pinned (dead) thrusters."""
-    N = null_space(G)
-    if method == "auto" and N.shape[1] == 1:
-        Up = J @ np.linalg.pinv(G).T
-        U, c, feas = min_l1_on_line(Up, N[:, 0], lo, hi, w, o)
-        return U, c, None, feas
+def _to_world(psi, res):
+    """Body-frame force rows (N, 3) rotated into the world frame (yaw as is)."""
+    c, s = np.cos(psi), np.sin(psi)
+    return np.stack([c * res[:, 0] - s * res[:, 1], s * res[:, 0] + c * res[:, 1], res[:, 2]],
+                    axis=1)
+
+
+def _pay_impulses(events, G, psi, feasible, alive, w_cmd, zeta, ts, window, method):
+    """Cost of each event's impulse, delivered at its cheapest admissible sample.
+
+    Admissible: feasible samples from the first feasible one at or after the need, within
+    ``window`` s of it and before the next infeasible interval.  At sample k the impulse
+    (carried as a world-frame vector) is needed in the body frame at ``psi[k]``; working
+    thrusters are unbounded (an impulse can be spread over time), dead ones give nothing.
+    Returns, per reading, a list of ``(cost, time paid or nan, per-thruster (n,))``.
+    """
+    N, n = alive.shape
+    nxt = np.full(N + 1, N, dtype=np.int64)  # first feasible sample at or after k
+    nxt_bad = np.full(N + 1, N, dtype=np.int64)  # first infeasible sample at or after k
+    for k in range(N - 1, -1, -1):
+        nxt[k] = k if feasible[k] else nxt[k + 1]
+        nxt_bad[k] = k if not feasible[k] else nxt_bad[k + 1]
+    wn = max(1, round(window / ts) + 1)
+    seg, cand, Jw = [], [], []
+    for e, (_, j, Ja, Jc) in enumerate(events):
+        k0 = nxt[min(j, N)]
+        if k0 >= N:
+            continue
+        k1 = min(nxt_bad[k0], k0 + wn, N)
+        idx = np.arange(k0, k1)
+        at = psi[min(j, N - 1)]
+        seg.append(np.full(idx.size, e))
+        cand.append(idx)
+        Jw.append(np.repeat([[*_rot_to_world(at, Ja), *_rot_to_world(at, Jc)]], idx.size, axis=0))
+    out_a = [(0.0, math.nan, np.zeros(n)) for _ in events]
+    out_c = [(0.0, math.nan, np.zeros(n)) for _ in events]
+    if not seg:
+        return out_a, out_c
+    seg, cand, Jw = np.concatenate(seg), np.concatenate(cand), np.concatenate(Jw)
+    c, s = np.cos(psi[cand]), np.sin(psi[cand])
+    lo = np.where(alive[cand], -np.inf, 0.0)
+    hi = np.where(alive[cand], np.inf, 0.0)
+    zeros = np.zeros((cand.size, n))
+    for col, w, out, per_scale in ((0, np.where(alive[cand], 1.0, 0.0), out_a, None),
+                                   (3, w_cmd[cand], out_c, w_cmd[cand])):
+        J = np.stack([c * Jw[:, col] + s * Jw[:, col + 1], -s * Jw[:, col] + c * Jw[:, col + 1],
+                      Jw[:, col + 2]], axis=1)
+        U, cost, feas = _impulse_allocation(G, J, lo, hi, w, zeros, method)
+        cost = np.where(feas, cost, np.inf)
+        order = np.lexsort((cost, seg))
+        first = order[np.unique(seg[order], return_index=True)[1]]
+        for r in first:
+            if not np.isfinite(cost[r]):  # no working set can produce it: not payable
+                continue
+            per = np.abs(U[r]) if per_scale is None else np.abs(U[r]) * per_scale[r]
+            out[seg[r]] = (float(cost[r]), float(cand[r] * ts), per)
+    return out_a, out_c
+
+
+def _impulse_allocation(G, J, lo, hi, w, o, method):
+    """``min sum w_i |U_i|`` s.t. ``G U = J`` per row, dead thrusters pinned at 0."""
+    Nsp = null_space(G)
+    if method == "auto" and Nsp.shape[1] == 1:
+        return min_l1_on_line(J @ np.linalg.pinv(G).T, Nsp[:, 0], lo, hi, w, o)
     big = 1e9 * (1.0 + np.abs(J).sum(axis=1, keepdims=True))
-    U, c, r = min_l1_lp(G, J, np.where(np.isfinite(lo), lo, -big), np.where(np.isfinite(hi), hi, big),
-                        w, o)
-    feas = np.abs(r).sum(axis=1) <= FORCE_TOL * (1.0 + np.abs(J).sum(axis=1)) * 10
-    return U, c, r, feas
+    # the LP path: one solve per distinct (fault pattern, impulse) row
+    key = np.concatenate([np.round(w, 12), np.round(J, 9)], axis=1)
+    _, first, inv = np.unique(key, axis=0, return_index=True, return_inverse=True)
+    U, cost, r = min_l1_lp(G, J[first], np.maximum(lo, -big)[first], np.minimum(hi, big)[first],
+                           w[first], o[first])
+    feas = np.abs(r).sum(axis=1) <= 10 * FORCE_TOL * (1.0 + np.abs(J[first]).sum(axis=1))
+    inv = inv.ravel()
+    return U[inv], cost[inv], feas[inv]

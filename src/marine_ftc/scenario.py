@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 import tomllib
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
@@ -133,6 +133,8 @@ class KinematicConfig(BaseModel):
     k3: float = Field(default=2.0, gt=0, description="sway position gain, 1/s")
     k5: float = Field(default=10.0, gt=0, description="heading gain, 1/s")
     cos_guard: float = Field(default=0.1, gt=0, le=1, description="floor on |cos psi| in Eqs. 5-6")
+    law: Literal["paper", "rotation"] = Field(
+        default="paper", description="paper: Eqs. 5-6 (singular at psi = +-90 deg); rotation: R(psi)^T form")
     error_limits: Triple = Field(
         default=(0.0, 0.0, 0.0), description="m, m, rad: k e -> k l tanh(e/l) in Eqs. 5-7; 0 = off (as printed)")
 
@@ -292,11 +294,23 @@ def _paper(**over) -> Scenario:
     return Scenario(**base)
 
 
+def _rotation() -> ControllerConfig:
+    """Kinematics in rotation form: the reference turns through +-90 deg, where Eqs. 5-6 are
+    singular."""
+    return ControllerConfig(kinematic=KinematicConfig(law="rotation"))
+
+
 def _six_thrusters() -> Scenario:
     a, b = 0.5 * math.sqrt(2), 0.4 * math.sqrt(2)
     G = [[a, a, -a, -a, 1.0, 0.0], [a, -a, a, -a, 0.0, 1.0], [b, -b, -b, b, 0.0, 0.3]]
+    from marine_ftc.controllers.pefc import pefc_fa_defaults
+
+    gamma = [10.0, 150.0, 20.0, 100.0, 10.0, 10.0]  # the paper's four, then the added two
+    ctrl = ControllerConfig(pefc=PEFCConfig(gamma=gamma),
+                            pefc_fa=pefc_fa_defaults().model_copy(update={"gamma": gamma}))
     return _paper(name="six-thrusters", description="the paper's vehicle with a surge and a sway "
-                  "thruster added; the paper's faults", thrusters=ThrusterConfig(G=G))
+                  "thruster added; the paper's faults", thrusters=ThrusterConfig(G=G),
+                  controller=ctrl)
 
 
 BUILTINS = {
@@ -313,11 +327,12 @@ BUILTINS = {
         LossOfEffectiveness(thruster=2, start=20.0, zeta=0.5)], vehicle=VehicleConfig(
         initial_state=InitialState(y=-0.5)), simulation=SimulationConfig(duration=100.0),
         description="straight line at 1 m/s, T2 loses half its effectiveness at 20 s"),
-    "circle": lambda: _paper(name="circle", reference=Circle(), vehicle=VehicleConfig(
+    "circle": lambda: _paper(name="circle", reference=Circle(), controller=_rotation(), vehicle=VehicleConfig(
         initial_state=InitialState(y=-20.5)), faults=[Stuck(thruster=3, start=30.0, bias=50.0)],
         simulation=SimulationConfig(duration=150.0),
         description="20 m circle at 1 m/s, T3 stuck at 50 N from 30 s"),
-    "lawnmower": lambda: _paper(name="lawnmower", reference=Lawnmower(), vehicle=VehicleConfig(
+    "lawnmower": lambda: _paper(name="lawnmower", reference=Lawnmower(), controller=_rotation(),
+                                vehicle=VehicleConfig(
         initial_state=InitialState(y=-0.5)), faults=[PoorContact(thruster=1, start=0.0, hold=1.0)],
         simulation=SimulationConfig(duration=260.0),
         description="lawnmower survey through six waypoints, T1 poor contact"),
@@ -344,7 +359,8 @@ def control_context(sc: Scenario):
     return ControlContext(plant=sc.vehicle.plant(), G=np.asarray(sc.thrusters.G, float),
                           theta_max=sc.thrusters.theta_max_array(),
                           sample_time=sc.simulation.sample_time, k1=k.k1, k3=k.k3, k5=k.k5,
-                          cos_guard=k.cos_guard, error_limits=tuple(k.error_limits))
+                          cos_guard=k.cos_guard, error_limits=tuple(k.error_limits),
+                          rotation_law=k.law == "rotation")
 
 
 def compile_scenario(sc: Scenario, controller=None, variant: str | None = None):

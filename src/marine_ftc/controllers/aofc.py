@@ -95,7 +95,7 @@ class AOFCConfig(BaseModel):
         "dimensionless regressor phi = [1, |Y|, |Y|^2, |sat(G^+ tau_n)|/|theta_max|]")
     leakage: tuple[float, float, float, float] = Field(
         default=(0.001, 0.001, 0.001, 0.001),
-        description="sigma_j, m/s: sigma-modification leakage; k_hat_j settles near "
+        description="sigma_j, (m/s)/N: sigma-modification leakage; k_hat_j settles near "
         "|s| phi_j / sigma_j, so it also caps the adapted gains")
     initial_gain: tuple[float, float, float, float] = Field(
         default=(0.0, 0.0, 0.0, 0.0),

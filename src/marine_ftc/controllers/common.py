@@ -9,8 +9,9 @@ Layout of the flat parameter array ``p`` (n = number of thrusters)::
     p[15:15+n]      theta_max per thruster (N)
     p[15+n:15+4n]   G^+ (n x 3, row major)
     p[15+4n:15+7n]  G (3 x n, row major)
-    p[15+7n:18+7n]  saturation limits of the e1, e2, e3 terms of Eqs. 5-7 (0: off)
-    p[18+7n:]       the controller's own parameters
+    p[15+7n:19+7n]  saturation limits of the e1, e2, e3 terms of Eqs. 5-7 (0: off), then the
+                    kinematic law (0: Eqs. 5-6 as printed, 1: rotation form)
+    p[19+7n:]       the controller's own parameters
 """
 
 from __future__ import annotations
@@ -36,6 +37,7 @@ class ControlContext:
     k5: float
     cos_guard: float
     error_limits: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    rotation_law: bool = False
 
     @property
     def n_thrusters(self) -> int:
@@ -45,7 +47,7 @@ class ControlContext:
 @njit(cache=True)
 def header_size(n: int) -> int:
     """Length of the shared header for ``n`` thrusters."""
-    return 18 + 7 * n
+    return 19 + 7 * n
 
 
 def pack_header(ctx: ControlContext) -> np.ndarray:
@@ -58,6 +60,7 @@ def pack_header(ctx: ControlContext) -> np.ndarray:
             pseudo_inverse(ctx.G).ravel(),
             np.asarray(ctx.G, float).ravel(),
             np.asarray(ctx.error_limits, float),
+            [1.0 if ctx.rotation_law else 0.0],
         ]
     )
 
@@ -70,8 +73,8 @@ def gpinv(p: np.ndarray, n: int, i: int, a: int) -> float:
 
 @njit(cache=True)
 def error_limits(p: np.ndarray, n: int) -> np.ndarray:
-    """The kinematic error-saturation limits from the header."""
-    return p[15 + 7 * n:18 + 7 * n]
+    """The kinematic options from the header: error-saturation limits (3), law flag."""
+    return p[15 + 7 * n:19 + 7 * n]
 
 
 @njit(cache=True)

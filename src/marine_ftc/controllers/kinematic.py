@@ -16,6 +16,10 @@ taken from a backward difference of the measured velocity supplied by the caller
 Optionally (``limits`` > 0, per axis) the position-error terms are saturated smoothly,
 ``k e -> k l tanh(e / l)``, so that a large error asks for at most ``k l`` of extra velocity;
 ``e l tanh(e / l) >= 0`` keeps Eq. 8's negative terms negative. Off (0) as printed.
+
+``law = "rotation"`` replaces Eqs. 5-6 by ``[u_d, v_d] = R(psi)^T ([dx_d, dy_d] - K e)``: the
+same Lyapunov function (Eq. 3) gives ``dV/dt = -e^T K e + Y_e^T u_p`` with ``u_p = R^T e``, and
+nothing is singular; needed for references that turn through +-90 deg (circle, lawnmower).
 """
 
 from __future__ import annotations
@@ -43,13 +47,46 @@ def _sat(e: float, lim: float):
 
 
 @njit(cache=True)
+def _rotation_law(x, ref, k1, k3, k5, s1, g1, s2, g2, s3, g3, e1, e2, e3, out):
+    """Y_d = R(psi)^T (dp_d/dt - K e): non-singular for every heading; u_p = R^T e."""
+    psi, u, v, r = x[2], x[3], x[4], x[5]
+    c = np.cos(psi)
+    s = np.sin(psi)
+    w1 = ref[3] - k1 * s1
+    w2 = ref[4] - k3 * s2
+    de1 = u * c - v * s - ref[3]
+    de2 = u * s + v * c - ref[4]
+    dw1 = ref[6] - k1 * g1 * de1
+    dw2 = ref[7] - k3 * g2 * de2
+    u_d = c * w1 + s * w2
+    v_d = -s * w1 + c * w2
+    r_d = ref[5] - k5 * s3
+    out[0] = e1
+    out[1] = e2
+    out[2] = e3
+    out[3] = u_d
+    out[4] = v_d
+    out[5] = r_d
+    out[6] = r * (-s * w1 + c * w2) + c * dw1 + s * dw2
+    out[7] = r * (-c * w1 - s * w2) - s * dw1 + c * dw2
+    out[8] = ref[8] - k5 * g3 * (r - ref[5])
+    out[9] = c * e1 + s * e2
+    out[10] = -s * e1 + c * e2
+    out[11] = e3
+    out[12] = u - u_d
+    out[13] = v - v_d
+    out[14] = r - r_d
+
+
+@njit(cache=True)
 def kinematic_law(
     x: np.ndarray, ref: np.ndarray, k1: float, k3: float, k5: float, cos_guard: float,
     acc: np.ndarray, out: np.ndarray, limits: np.ndarray,
 ) -> None:
     """Fill ``out`` (layout above) from state ``x``, reference row ``ref`` and accelerations.
 
-    ``limits`` (3,): saturation of the e1, e2, e3 terms (0: off, as printed).
+    ``limits`` (4,): saturation of the e1, e2, e3 terms (0: off, as printed), then the law:
+    0 = Eqs. 5-6 as printed (singular at psi = +-pi/2), 1 = rotation form (see module doc).
     """
     psi, u, v, r = x[2], x[3], x[4], x[5]
     e1 = x[0] - ref[0]
@@ -65,6 +102,9 @@ def kinematic_law(
     s1, g1 = _sat(e1, limits[0])
     s2, g2 = _sat(e2, limits[1])
     s3, g3 = _sat(e3, limits[2])
+    if limits[3] > 0.0:
+        _rotation_law(x, ref, k1, k3, k5, s1, g1, s2, g2, s3, g3, e1, e2, e3, out)
+        return
     # Eq. 5-7
     n1 = v * s + ref[3] - k1 * s1
     n2 = ref[4] - u * s - k3 * s2
