@@ -1,0 +1,101 @@
+"""Issue-6 figures: PEFC-FA against AOFC and the strict lower bound, and the ablation.
+
+    python benchmarks/bench_pefc_fa.py [--seeds 20] [--ablation-seeds 5]
+
+Prints (Markdown) the per-controller means over seeds of the paper scenario, the targets
+(update frequency <= 20 %, commanded thrust <= 60 % of AOFC's, applied thrust <= 1.2 x the strict
+lower bound and <= AOFC's, steady RMS position/heading errors <= AOFC's, bounded), then the
+ablation table: each PEFC-FA part switched off in turn.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from marine_ftc.lower_bound import lower_bound
+from marine_ftc.scenario import builtin_scenario, validate_scenario
+from marine_ftc.simulate import simulate
+
+KEYS = ("thrust_applied_total", "thrust_command_total", "update_frequency",
+        "rms_position_error_steady", "rms_heading_error_steady", "saturated_share_steady")
+
+ABLATION = (
+    ("full PEFC-FA", {}),
+    ("identification off", {"fault_aware.identification": False}),
+    ("fault-aware allocation off (G+)", {"fault_aware.allocation": False}),
+    ("dead-thruster latch off", {"fault_aware.dead_latch": False}),
+    ("observer without identified zeta", {"fault_aware.observer_uses_identified": False}),
+    ("quadratic allocation term off", {"fault_aware.l2_weight": 0.0}),
+    ("event trigger off", {"trigger.enabled": False}),
+    ("paper's delta (12000, 10000, 16000)", {"delta": [12000.0, 10000.0, 16000.0]}),
+)
+
+
+def scenario(seed: int, over: dict | None = None):
+    d = builtin_scenario("paper").model_dump(mode="json")
+    d["simulation"]["seed"] = seed
+    for k, v in (over or {}).items():
+        node = d["controller"]["pefc_fa"]
+        ks = k.split(".")
+        for kk in ks[:-1]:
+            node = node[kk]
+        node[ks[-1]] = v
+    return validate_scenario(d)
+
+
+def mean_metrics(name, seeds, over=None):
+    rows = [simulate(scenario(s, over), controller=name).metrics for s in range(seeds)]
+    out = {k: float(np.mean([r[k] for r in rows])) for k in KEYS}
+    out["diverged"] = int(sum(r["diverged"] for r in rows))
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--seeds", type=int, default=20)
+    ap.add_argument("--ablation-seeds", type=int, default=5)
+    args = ap.parse_args()
+    t0 = time.perf_counter()
+    bound = float(np.mean([lower_bound(scenario(s)).strict_applied for s in range(args.seeds)]))
+    res = {c: mean_metrics(c, args.seeds) for c in ("aofc", "pefc", "pfc", "pefc-fa")}
+    print(f"## Paper scenario, {args.seeds} seeds (means)\n")
+    print("| controller | applied (N s) | command (N s) | command / AOFC | applied / strict bound | "
+          "update freq. | RMS pos. steady (m) | RMS heading steady (rad) | saturated steady | diverged |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    ao = res["aofc"]
+    for c, m in res.items():
+        print(f"| {c} | {m['thrust_applied_total']:.0f} | {m['thrust_command_total']:.0f} | "
+              f"{m['thrust_command_total'] / ao['thrust_command_total']:.3f} | "
+              f"{m['thrust_applied_total'] / bound:.3f} | {m['update_frequency']:.3f} | "
+              f"{m['rms_position_error_steady']:.4f} | {m['rms_heading_error_steady']:.4f} | "
+              f"{m['saturated_share_steady']:.3f} | {m['diverged']} |")
+    fa = res["pefc-fa"]
+    print(f"\nstrict lower bound (applied), mean: {bound:.0f} N s\n")
+    print("Targets for pefc-fa:")
+    checks = [
+        ("update frequency <= 0.20", fa["update_frequency"] <= 0.20),
+        ("command <= 0.60 x AOFC", fa["thrust_command_total"] <= 0.60 * ao["thrust_command_total"]),
+        ("applied <= 1.2 x strict bound", fa["thrust_applied_total"] <= 1.2 * bound),
+        ("applied <= AOFC", fa["thrust_applied_total"] <= ao["thrust_applied_total"]),
+        ("RMS position <= AOFC", fa["rms_position_error_steady"] <= ao["rms_position_error_steady"]),
+        ("RMS heading <= AOFC", fa["rms_heading_error_steady"] <= ao["rms_heading_error_steady"]),
+        ("bounded in every seed", fa["diverged"] == 0),
+    ]
+    for text, ok in checks:
+        print(f"- {text}: {'met' if ok else 'NOT met'}")
+    print(f"\n## Ablation ({args.ablation_seeds} seeds, means)\n")
+    print("| variant | applied (N s) | command (N s) | update freq. | RMS pos. (m) | RMS heading (rad) | saturated | diverged |")
+    print("|---|---|---|---|---|---|---|---|")
+    for label, over in ABLATION:
+        m = mean_metrics("pefc-fa", args.ablation_seeds, over)
+        print(f"| {label} | {m['thrust_applied_total']:.0f} | {m['thrust_command_total']:.0f} | "
+              f"{m['update_frequency']:.3f} | {m['rms_position_error_steady']:.4f} | "
+              f"{m['rms_heading_error_steady']:.4f} | {m['saturated_share_steady']:.3f} | {m['diverged']} |")
+    print(f"\n(wall time {time.perf_counter() - t0:.0f} s)")
+
+
+if __name__ == "__main__":
+    main()
