@@ -23,7 +23,6 @@ from numba import njit
 
 from marine_ftc.controllers.base import CompiledController, check_controller
 from marine_ftc.controllers.dispatch import controller_step
-from marine_ftc.disturbance import disturbance_at
 from marine_ftc.errors import DivergenceError
 from marine_ftc.faults import apply_faults, fault_state
 from marine_ftc.reference import REF_NAMES
@@ -60,16 +59,44 @@ def advance(x, cmd, k0, n_sub, dt, plant, G, theta_max, f_ints, f_reals, f_draws
     k3 = np.empty(6)
     k4 = np.empty(6)
     xs = np.empty(6)
+    d_mid = np.empty(3)
+    d_end = np.empty(3)
+    # the sinusoids at t, t + dt/2, t + dt by exact rotation (angle addition) from the values at
+    # the interval's start: 3 sin/cos pairs per interval instead of 9 sines per step
+    sn = np.empty(3)
+    cs = np.empty(3)
+    rc = np.empty(3)
+    rs = np.empty(3)
+    t0 = k0 * dt
+    for a in range(3):
+        ang = d_coef[a, 2] * t0 + d_coef[a, 3]
+        sn[a] = np.sin(ang)
+        cs[a] = np.cos(ang)
+        rc[a] = np.cos(0.5 * d_coef[a, 2] * dt)
+        rs[a] = np.sin(0.5 * d_coef[a, 2] * dt)
     for m in range(n_sub):
         k = k0 + m
-        t = k * dt
         fault_state(k, dt, f_ints, f_reals, f_draws, zeta, chi, ths)
         apply_faults(sat, zeta, chi, ths, U)
         generalized_force(G, U, tau)
         for i in range(n):
             acc_abs[i] += abs(U[i]) * dt
             acc_sq[i] += U[i] * U[i] * dt
-        disturbance_at(t, k, d_coef, d_noise, d_hold, d_on, d)
+        j = k // d_hold
+        if j >= d_noise.shape[0]:
+            j = d_noise.shape[0] - 1
+        for a in range(3):
+            base = d_coef[a, 0] + d_noise[j, a]
+            amp = d_coef[a, 1]
+            d[a] = d_on * (base + amp * sn[a])
+            s_h = sn[a] * rc[a] + cs[a] * rs[a]
+            c_h = cs[a] * rc[a] - sn[a] * rs[a]
+            d_mid[a] = d_on * (base + amp * s_h)
+            s_f = s_h * rc[a] + c_h * rs[a]
+            c_f = c_h * rc[a] - s_h * rs[a]
+            d_end[a] = d_on * (base + amp * s_f)
+            sn[a] = s_f
+            cs[a] = c_f
         if m == 0:
             for i in range(n):
                 log_U[i] = U[i]
@@ -79,17 +106,15 @@ def advance(x, cmd, k0, n_sub, dt, plant, G, theta_max, f_ints, f_reals, f_draws
             for a in range(3):
                 log_d[a] = d[a]
         plant_derivative(x, tau, d, plant, f, k1)
-        disturbance_at(t + 0.5 * dt, k, d_coef, d_noise, d_hold, d_on, d)
         for a in range(6):
             xs[a] = x[a] + 0.5 * dt * k1[a]
-        plant_derivative(xs, tau, d, plant, f, k2)
+        plant_derivative(xs, tau, d_mid, plant, f, k2)
         for a in range(6):
             xs[a] = x[a] + 0.5 * dt * k2[a]
-        plant_derivative(xs, tau, d, plant, f, k3)
-        disturbance_at(t + dt, k, d_coef, d_noise, d_hold, d_on, d)
+        plant_derivative(xs, tau, d_mid, plant, f, k3)
         for a in range(6):
             xs[a] = x[a] + dt * k3[a]
-        plant_derivative(xs, tau, d, plant, f, k4)
+        plant_derivative(xs, tau, d_end, plant, f, k4)
         for a in range(6):
             x[a] += dt / 6.0 * (k1[a] + 2.0 * k2[a] + 2.0 * k3[a] + k4[a])
 
