@@ -8,8 +8,15 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 
+def decimate(ds, max_points: int = 4000):
+    """Every k-th sample so that a line has at most ``max_points`` points (figures only)."""
+    k = max(1, ds.sizes["time"] // max_points)
+    return ds.isel(time=slice(None, None, k)) if k > 1 else ds
+
+
 def summary_figure(ds, path, title: str = "") -> None:
     """Path vs reference, pose errors, commanded and applied thrust of one run."""
+    ds = decimate(ds)
     fig, axes = plt.subplots(2, 2, figsize=(12, 8), constrained_layout=True)
     ax = axes[0, 0]
     ax.plot(ds["x_d"], ds["y_d"], "k--", lw=1, label="reference")
@@ -36,7 +43,7 @@ def summary_figure(ds, path, title: str = "") -> None:
                      f"({ds.attrs['divergence_signal']})", color="red")
     else:
         fig.suptitle(title)
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=90)
     plt.close(fig)
 
 
