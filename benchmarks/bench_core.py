@@ -93,7 +93,7 @@ def main() -> None:
         diag = np.zeros(max(nd, 1))
         m = states.shape[0]
 
-        def ctrl_steps():
+        def ctrl_steps(ctrl=ctrl, m=m, states=states, ref=ref, cmd_out=cmd_out, diag=diag):
             ctrl.reset()
             for j in range(m):
                 controller_step(ctrl.kind, ctrl.params, ctrl.state, j * 0.01, states[j], ref[j],
@@ -101,7 +101,7 @@ def main() -> None:
 
         # Python-side loop overhead measured with a no-op kernel call pattern is included; so
         # also report the in-loop figure: (run time - plant time) / ticks.
-        t_run = best(lambda: run_inputs(inp_c), args.repeat)
+        t_run = best(lambda inp_c=inp_c: run_inputs(inp_c), args.repeat)
         per_ctrl = (t_run - t_plant * 1e-6 * inp_c.n_ticks * inp_c.n_sub) / inp_c.n_ticks * 1e6
         t_py = best(ctrl_steps, 1) / m * 1e6
         print(f"{name:9s} whole 200 s run {t_run:.3f} s in-process; controller step in the "

@@ -87,7 +87,8 @@ def main() -> None:
     for text, ok in checks:
         print(f"- {text}: {'met' if ok else 'NOT met'}")
     print(f"\n## Ablation ({args.ablation_seeds} seeds, means)\n")
-    print("| variant | applied (N s) | command (N s) | update freq. | RMS pos. (m) | RMS heading (rad) | saturated | diverged |")
+    print("| variant | applied (N s) | command (N s) | update freq. | RMS pos. (m) | RMS heading (rad) | "
+          "saturated | diverged |")
     print("|---|---|---|---|---|---|---|---|")
     for label, over in ABLATION:
         m = mean_metrics("pefc-fa", args.ablation_seeds, over)

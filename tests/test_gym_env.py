@@ -19,7 +19,7 @@ def test_registered_and_thrust_moves_vehicle():
     x0 = obs[0]
     # pure surge: thrusters 1, 2 forward, 3, 4 backward (Eq. 12 columns)
     for _ in range(200):
-        obs, reward, term, trunc, info = env.step(np.array([0.5, 0.5, -0.5, -0.5]))
+        obs, reward, term, _trunc, info = env.step(np.array([0.5, 0.5, -0.5, -0.5]))
     assert obs[3] > 0.1  # surge speed built up
     assert obs[0] > x0
     assert reward < 0 and not term

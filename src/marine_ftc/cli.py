@@ -18,6 +18,7 @@ app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_
 scenario_app = typer.Typer(no_args_is_help=True, help="Built-in scenarios: list and export.")
 app.add_typer(scenario_app, name="scenario")
 from marine_ftc.cli_campaign import campaign_app  # noqa: E402  (the campaign sub-app, issue 4)
+
 app.add_typer(campaign_app, name="campaign")
 
 

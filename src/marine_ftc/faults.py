@@ -112,7 +112,7 @@ class FaultTables:
 
 def _step_index(t: float, dt: float) -> int:
     # the plant step [k dt, (k+1) dt) that contains t; the epsilon absorbs 0.1/0.001 = 99.999...
-    return int(math.floor(t / dt + 1e-9))
+    return math.floor(t / dt + 1e-9)
 
 
 def compile_faults(faults, n_thrusters: int, dt: float, duration: float, rng: np.random.Generator):

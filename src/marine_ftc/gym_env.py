@@ -14,8 +14,8 @@ uses; ``reset(seed=...)`` reseeds the noise and the poor-contact draws.
 
 from __future__ import annotations
 
-import numpy as np
 import gymnasium as gym
+import numpy as np
 from gymnasium import spaces
 
 from marine_ftc.controllers.kinematic import wrap_angle

@@ -125,7 +125,7 @@ class Station(BaseModel):
 
     def evaluate(self, t) -> np.ndarray:
         t = np.asarray(t, dtype=float)
-        out = np.zeros(t.shape + (9,))
+        out = np.zeros((*t.shape, 9))
         out[..., :3] = self.pose
         return out
 
@@ -144,7 +144,7 @@ class _Segments:
         V = self.speed
         s = np.clip(V * t, 0.0, self.total)
         moving = (V * t >= 0.0) & (V * t <= self.total)
-        out = np.zeros(t.shape + (9,))
+        out = np.zeros((*t.shape, 9))
         for s0, length, x0, y0, chi0, kappa in self.pieces:
             m = (s >= s0) & (s <= s0 + length)
             if not m.any():

@@ -20,7 +20,7 @@ from numba import njit
 from pydantic import BaseModel, ConfigDict, Field
 
 from marine_ftc.controllers.base import CompiledController
-from marine_ftc.controllers.common import error_limits, ControlContext, gpinv, header_size, pack_header
+from marine_ftc.controllers.common import ControlContext, error_limits, gpinv, header_size, pack_header
 from marine_ftc.controllers.kinematic import KIN_SIZE, kinematic_law
 from marine_ftc.vehicle import hydrodynamic_forces
 

@@ -27,8 +27,8 @@ from numba import njit
 from pydantic import BaseModel, ConfigDict, Field
 
 from marine_ftc.controllers.base import CompiledController
+from marine_ftc.controllers.common import ControlContext, error_limits, gmat, gpinv, header_size, pack_header
 from marine_ftc.controllers.fault_aware import allocate_fault_aware, rls_update
-from marine_ftc.controllers.common import error_limits, ControlContext, gmat, gpinv, header_size, pack_header
 from marine_ftc.controllers.kinematic import KIN_SIZE, kinematic_law
 from marine_ftc.controllers.observer import levant_step, levant_step_implicit, tsmo_propagate
 from marine_ftc.controllers.projection import log_projection, log_projection_inverse
@@ -110,19 +110,21 @@ class FaultAwareConfig(BaseModel):
     """PEFC-FA additions (docs/pefc_fa.md), each a switch; all off in plain PEFC."""
 
     model_config = _cfg
-    identification: bool = Field(default=False, description="RLS estimate of each thruster's effectiveness")
-    allocation: bool = Field(default=False, description="least-|command| allocation on the identified B = G diag(zeta)")
-    dead_latch: bool = Field(default=False, description="drop a thruster whose effectiveness stays ~0 while commanded")
+    identification: bool = Field(default=False, description="RLS estimate of each thruster's zeta")
+    allocation: bool = Field(default=False, description="least-|command| allocation on G diag(zeta)")
+    dead_latch: bool = Field(default=False, description="drop a thruster whose zeta stays ~0 while commanded")
     observer_uses_identified: bool = Field(default=False, description="observer model uses G diag(zeta_id)")
     forgetting: float = Field(default=0.99, gt=0.5, le=1.0, description="RLS forgetting factor per sample")
     p0: float = Field(default=0.01, gt=0, description="initial RLS covariance")
     p_max: float = Field(default=0.1, gt=0, description="bound on the RLS covariance diagonal")
     bias_scale: float = Field(default=100.0, gt=0, description="N, regressor scale of the bias terms")
-    zeta_dead: float = Field(default=0.05, ge=0, lt=1, description="effectiveness below which a thruster counts as dead")
-    l2_weight: float = Field(default=0.01, ge=0, description="1/N: allocation cost sum|theta| + l2/2 sum theta^2")
-    excitation_min: float = Field(default=5.0, ge=0, description="N: update only after a held command changed this much")
-    bias_limit: float = Field(default=5.0, gt=0, description="bound on |bias| in bias_scale units (current + stuck thrust)")
-    zeta_floor: float = Field(default=0.1, gt=0, le=1, description="allocation uses max(zeta_id, floor) until a latch: keeps a weak thruster excited and identifiable")
+    zeta_dead: float = Field(default=0.05, ge=0, lt=1, description="zeta below which a thruster counts as dead")
+    l2_weight: float = Field(default=0.01, ge=0, description="1/N: cost sum|theta| + l2/2 sum theta^2")
+    excitation_min: float = Field(default=5.0, ge=0, description="N: update after a command change this large")
+    bias_limit: float = Field(default=5.0, gt=0, description="bound on |bias|, in bias_scale units")
+    zeta_floor: float = Field(
+        default=0.1, gt=0, le=1,
+        description="allocation uses max(zeta_id, floor) until a latch: keeps a weak thruster excited")
     latch_time: float = Field(default=3.0, gt=0, description="s of commanded samples below zeta_dead before the latch")
     commanded_min: float = Field(default=20.0, ge=0, description="N, |command| above which a sample counts")
     priority: tuple[Literal["surge", "sway", "yaw"], Literal["surge", "sway", "yaw"],
@@ -195,14 +197,10 @@ def _pack_fault_aware(fa: FaultAwareConfig, ts: float) -> np.ndarray:
 
 
 def diagnostic_names(n: int) -> tuple[str, ...]:
-    return (("D_hat_u", "D_hat_v", "D_hat_r", "H_hat", "Theta_hat_1", "Theta_hat_2",
-             "Theta_hat_3", "phi", "n_events", "allocation_status")
-            + tuple(f"zeta_hat_{i + 1}" for i in range(n))
-            + tuple(f"theta_virtual_{i + 1}" for i in range(n))
-            + tuple(f"law_{i + 1}" for i in range(n))
-            + tuple(f"event_{i + 1}" for i in range(n))
-            + tuple(f"zeta_id_{i + 1}" for i in range(n))
-            + tuple(f"latched_{i + 1}" for i in range(n)))
+    per_thruster = ("zeta_hat", "theta_virtual", "law", "event", "zeta_id", "latched")
+    return ("D_hat_u", "D_hat_v", "D_hat_r", "H_hat", "Theta_hat_1", "Theta_hat_2", "Theta_hat_3",
+            "phi", "n_events", "allocation_status",
+            *(f"{name}_{i + 1}" for name in per_thruster for i in range(n)))
 
 
 class PEFCController(CompiledController):
