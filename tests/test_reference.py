@@ -180,8 +180,19 @@ def lawnmower_checks(ref: Lawnmower):
         d1, d2 = P[i] - P[i - 1], P[i + 1] - P[i]
         phi = math.atan2(d1[0] * d2[1] - d1[1] * d2[0], float(d1 @ d2))
         gap = ref.turn_radius * (1 / math.cos(phi / 2) - 1)
-        closest = np.hypot(R[:, 0] - P[i][0], R[:, 1] - P[i][1]).min()
-        assert closest == pytest.approx(gap, abs=V * h + 1e-6)
+        if abs(phi) < 1e-9:
+            continue
+        # the fillet of corner i: the arc piece that starts a tangent length before P[i] (the
+        # whole path may pass closer to P[i] elsewhere, e.g. on a later leg)
+        T = ref.turn_radius * math.tan(abs(phi) / 2)
+        start = P[i] - d1 / np.linalg.norm(d1) * T
+        arc = [pc for pc in seg.pieces if pc[5] != 0.0 and math.hypot(pc[2] - start[0], pc[3] - start[1]) < 1e-6]
+        assert arc, f"no fillet at corner {i}"
+        s0, length = arc[0][0], arc[0][1]
+        ta = np.linspace(s0 / V, (s0 + length) / V, 2001)
+        Ra = ref.evaluate(ta)
+        closest = np.hypot(Ra[:, 0] - P[i][0], Ra[:, 1] - P[i][1]).min()
+        assert closest == pytest.approx(gap, abs=V * (ta[1] - ta[0]) + 1e-6)
     # derivatives match finite differences away from the piece boundaries and the stop
     tt = away_from(np.linspace(0.01, T_end - 0.01, 4001), breaks, 2e-3)
     e1, e2 = finite_difference_errors(ref, tt)
