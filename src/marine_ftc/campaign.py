@@ -51,13 +51,18 @@ SEVERITY_BINS = (0.0, 0.2, 0.4, 0.6, 0.8, 1.0)
 
 # ----------------------------------------------------------------------------- the model
 
+
 class ControllerSpec(BaseModel):
     """One controller to compare: a registered name, an optional variant and a label."""
 
     model_config = _cfg
     name: str = Field(description="one of `marine-ftc controllers`")
-    variant: str | None = Field(default=None, description="controller variant, e.g. printed|repaired")
-    label: str | None = Field(default=None, description="name in the results (default: name or name:variant)")
+    variant: str | None = Field(
+        default=None, description="controller variant, e.g. printed|repaired"
+    )
+    label: str | None = Field(
+        default=None, description="name in the results (default: name or name:variant)"
+    )
 
     @property
     def key(self) -> str:
@@ -75,17 +80,29 @@ class FaultDraws(BaseModel):
 
     model_config = _cfg
     thrusters: list[int] | None = Field(default=None, description="1-based; default: all")
-    kinds: list[Literal[FAULT_KINDS]] = Field(default=list(FAULT_KINDS), min_length=1,
-                                              description="Table 1 modes drawn from")
+    kinds: list[Literal[FAULT_KINDS]] = Field(
+        default=list(FAULT_KINDS), min_length=1, description="Table 1 modes drawn from"
+    )
     weights: list[float] | None = Field(default=None, description="relative weight of each kind")
-    max_faulty: int | None = Field(default=None, ge=0, description="at most this many faulty thrusters")
+    max_faulty: int | None = Field(
+        default=None, ge=0, description="at most this many faulty thrusters"
+    )
     onset: tuple[float, float] = Field(default=(0.0, 0.0), description="s, uniform")
-    zeta: tuple[float, float] = Field(default=(0.1, 0.9), description="loss_of_effectiveness: remaining share")
-    stuck_bias: tuple[float, float] = Field(default=(-100.0, 100.0), description="stuck: theta_s, N")
-    poor_contact_hold: tuple[float, float] = Field(default=(1.0, 1.0), description="poor_contact: s between redraws")
-    poor_contact_zeta: tuple[float, float] = Field(default=(0.0, 1.0),
-                                                   description="poor_contact: zeta ~ U(lo, hi) (fixed range)")
-    keep_base_faults: bool = Field(default=False, description="add to the base's faults instead of replacing them")
+    zeta: tuple[float, float] = Field(
+        default=(0.1, 0.9), description="loss_of_effectiveness: remaining share"
+    )
+    stuck_bias: tuple[float, float] = Field(
+        default=(-100.0, 100.0), description="stuck: theta_s, N"
+    )
+    poor_contact_hold: tuple[float, float] = Field(
+        default=(1.0, 1.0), description="poor_contact: s between redraws"
+    )
+    poor_contact_zeta: tuple[float, float] = Field(
+        default=(0.0, 1.0), description="poor_contact: zeta ~ U(lo, hi) (fixed range)"
+    )
+    keep_base_faults: bool = Field(
+        default=False, description="add to the base's faults instead of replacing them"
+    )
 
     @model_validator(mode="after")
     def _ranges(self):
@@ -103,7 +120,9 @@ class FaultDraws(BaseModel):
             raise _FieldError("poor_contact_hold", "must be > 0 s")
         if self.weights is not None:
             if len(self.weights) != len(self.kinds):
-                raise _FieldError("weights", f"has {len(self.weights)} entries for {len(self.kinds)} kinds")
+                raise _FieldError(
+                    "weights", f"has {len(self.weights)} entries for {len(self.kinds)} kinds"
+                )
             if any(w < 0 for w in self.weights) or sum(self.weights) <= 0:
                 raise _FieldError("weights", "must be >= 0 with a positive sum")
         if len(set(self.kinds)) != len(self.kinds):
@@ -135,8 +154,13 @@ class Draw(BaseModel):
 
     @model_validator(mode="after")
     def _params(self):
-        need = {"uniform": ("low", "high"), "loguniform": ("low", "high"), "integers": ("low", "high"),
-                "normal": ("mean", "std"), "choice": ("values",)}[self.dist]
+        need = {
+            "uniform": ("low", "high"),
+            "loguniform": ("low", "high"),
+            "integers": ("low", "high"),
+            "normal": ("mean", "std"),
+            "choice": ("values",),
+        }[self.dist]
         for name in ("low", "high", "mean", "std", "values"):
             v = getattr(self, name)
             if name in need and v is None:
@@ -193,17 +217,24 @@ class Campaign(BaseModel):
     model_config = _cfg
     name: str = "campaign"
     description: str = ""
-    base: Any = Field(description="built-in scenario name, path to a scenario TOML, or an inline table")
+    base: Any = Field(
+        description="built-in scenario name, path to a scenario TOML, or an inline table"
+    )
     seed: int = Field(ge=0, description="campaign seed; draw m uses SeedSequence([seed, m])")
     runs: int = Field(ge=1, description="Monte Carlo draws (per grid point)")
     controllers: list[ControllerSpec] = Field(min_length=1)
-    survival_threshold: float = Field(gt=0, description="m: a bounded run survives if "
-                                      "rms_position_error_steady is below it")
+    survival_threshold: float = Field(
+        gt=0, description="m: a bounded run survives if rms_position_error_steady is below it"
+    )
     vary_noise_seed: bool = Field(default=True, description="draw simulation.seed per draw")
-    fixed: dict[str, Any] = Field(default_factory=dict, description="dotted path -> value, every run")
+    fixed: dict[str, Any] = Field(
+        default_factory=dict, description="dotted path -> value, every run"
+    )
     faults: FaultDraws | None = None
     draws: list[Draw] = Field(default_factory=list)
-    grid: dict[str, list[Any]] = Field(default_factory=dict, description="dotted path -> values (product)")
+    grid: dict[str, list[Any]] = Field(
+        default_factory=dict, description="dotted path -> values (product)"
+    )
 
     @field_validator("base", mode="before")
     @classmethod
@@ -214,8 +245,10 @@ class Campaign(BaseModel):
             return v
         if isinstance(v, dict):
             return v
-        raise ValueError("must be a built-in scenario name, a path to a scenario TOML file, "
-                         "or an inline [base] table")
+        raise ValueError(
+            "must be a built-in scenario name, a path to a scenario TOML file, "
+            "or an inline [base] table"
+        )
 
     @field_validator("controllers", mode="before")
     @classmethod
@@ -234,13 +267,18 @@ class Campaign(BaseModel):
         keys = [c.key for c in self.controllers]
         for j, k in enumerate(keys):
             if keys.index(k) != j:
-                raise _FieldError(f"controllers[{j}]", f"'{k}' is listed twice (give a distinct label)")
+                raise _FieldError(
+                    f"controllers[{j}]", f"'{k}' is listed twice (give a distinct label)"
+                )
         for path, values in self.grid.items():
             if not values:
                 raise _FieldError(f"grid.{path}", "has no values")
         seen: dict[str, str] = {}
-        sources = [("fixed", p) for p in self.fixed] + [("grid", p) for p in self.grid] + [
-            (f"draws[{j}].path", d.path) for j, d in enumerate(self.draws)]
+        sources = (
+            [("fixed", p) for p in self.fixed]
+            + [("grid", p) for p in self.grid]
+            + [(f"draws[{j}].path", d.path) for j, d in enumerate(self.draws)]
+        )
         for where, path in sources:
             label = where if where.startswith("draws") else f"{where}.{path}"
             try:
@@ -250,9 +288,16 @@ class Campaign(BaseModel):
             if tokens[0] == "controller" and len(tokens) == 2 and tokens[1] in ("name", "variant"):
                 raise _FieldError(label, "is set by the campaign's controllers list")
             if tokens == ["simulation", "seed"] and self.vary_noise_seed:
-                raise _FieldError(label, "is drawn per run (vary_noise_seed = true); set "
-                                  "vary_noise_seed = false to control it")
-            if tokens[0] == "faults" and self.faults is not None and not self.faults.keep_base_faults:
+                raise _FieldError(
+                    label,
+                    "is drawn per run (vary_noise_seed = true); set "
+                    "vary_noise_seed = false to control it",
+                )
+            if (
+                tokens[0] == "faults"
+                and self.faults is not None
+                and not self.faults.keep_base_faults
+            ):
                 raise _FieldError(label, "the [faults] draws replace the base's faults")
             if path in seen:
                 raise _FieldError(label, f"is also set by {seen[path]}")
@@ -276,8 +321,10 @@ class Campaign(BaseModel):
     def identity(self) -> str:
         """Hash of what decides each run's parameters and result (not runs, controllers,
         threshold, name): a resumed campaign must have the same identity."""
-        d = self.model_dump(mode="json", exclude={"runs", "controllers", "survival_threshold",
-                                                  "name", "description"})
+        d = self.model_dump(
+            mode="json",
+            exclude={"runs", "controllers", "survival_threshold", "name", "description"},
+        )
         return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
 
 
@@ -290,8 +337,10 @@ _TOKEN_RE = re.compile(r"([A-Za-z_]\w*)|\[(\d+)\]")
 def parse_path(path: str) -> list:
     """``'a.b[2].c'`` -> ``['a', 'b', 2, 'c']``."""
     if not isinstance(path, str) or not _PATH_RE.match(path):
-        raise ValueError(f"'{path}' is not a dotted path like 'controller.kinematic.k1' or "
-                         "'disturbance.amplitude[0]'")
+        raise ValueError(
+            f"'{path}' is not a dotted path like 'controller.kinematic.k1' or "
+            "'disturbance.amplitude[0]'"
+        )
     return [name if name else int(idx) for name, idx in _TOKEN_RE.findall(path)]
 
 
@@ -331,6 +380,7 @@ def _join(tokens) -> str:
 
 
 # ----------------------------------------------------------------------------- loading
+
 
 def _campaign_lines(exc: ValidationError) -> list[str]:
     from marine_ftc.scenario import _pydantic_lines
@@ -384,9 +434,12 @@ def resolve_base(base, root: Path | None = None) -> dict:
                 p = root / p
             sc = load_scenario(p)
     except ConfigError as exc:
-        lines = [f"base.{ln}" if isinstance(base, dict) else
-                 (f"base: {ln}" if ln.startswith(str(base)) else f"base ({base}): {ln}")
-                 for ln in (getattr(exc, "lines", None) or [str(exc)])]
+        lines = [
+            f"base.{ln}"
+            if isinstance(base, dict)
+            else (f"base: {ln}" if ln.startswith(str(base)) else f"base ({base}): {ln}")
+            for ln in (getattr(exc, "lines", None) or [str(exc)])
+        ]
         raise _config_error(lines) from None
     return sc.model_dump(mode="json")
 
@@ -416,13 +469,17 @@ def check_controllers(camp: Campaign) -> None:
     known = controller_names()
     for j, c in enumerate(camp.controllers):
         if c.name not in known:
-            raise ConfigError(f"controllers[{j}]", f"unknown controller '{c.name}' "
-                              f"(known: {', '.join(known)})")
+            raise ConfigError(
+                f"controllers[{j}]", f"unknown controller '{c.name}' (known: {', '.join(known)})"
+            )
 
 
 # ----------------------------------------------------------------------------- the plan
 
-def fault_severity(kind: str, zeta: float, bias: float, lo: float, hi: float, theta_max: float) -> float:
+
+def fault_severity(
+    kind: str, zeta: float, bias: float, lo: float, hi: float, theta_max: float
+) -> float:
     """One number in [0, 1] per fault for the heat map: 0 healthy, 1 no usable thrust.
 
     loss_of_effectiveness ``1 - zeta``; stuck ``min(1, |bias| / theta_max)``; interruption 1;
@@ -451,10 +508,15 @@ class CampaignPlan:
         self.grid_points = list(itertools.product(*camp.grid.values())) if camp.grid else [()]
         self.n_thrusters = len(self.base["thrusters"]["G"][0])
         tm = self.base["thrusters"]["theta_max"]
-        self.theta_max = [float(tm)] * self.n_thrusters if not isinstance(tm, list) else [float(x) for x in tm]
+        self.theta_max = (
+            [float(tm)] * self.n_thrusters if not isinstance(tm, list) else [float(x) for x in tm]
+        )
         f = camp.faults
-        self.fault_thrusters = (list(f.thrusters) if f and f.thrusters is not None
-                                else list(range(1, self.n_thrusters + 1)))
+        self.fault_thrusters = (
+            list(f.thrusters)
+            if f and f.thrusters is not None
+            else list(range(1, self.n_thrusters + 1))
+        )
         if f is not None:
             w = np.asarray(f.weights if f.weights is not None else [1.0] * len(f.kinds), float)
             self.kind_cdf = np.cumsum(w) / w.sum()
@@ -475,13 +537,17 @@ class CampaignPlan:
         nt = len(self.fault_thrusters)
         u = rng.random((nt, 5))  # kind, onset, zeta, bias, hold: drawn whatever the kind
         priority = rng.random(nt)  # which faults survive a max_faulty cut
-        kinds = [f.kinds[min(int(np.searchsorted(self.kind_cdf, x, side="right")), len(f.kinds) - 1)]
-                 for x in u[:, 0]]
+        kinds = [
+            f.kinds[min(int(np.searchsorted(self.kind_cdf, x, side="right")), len(f.kinds) - 1)]
+            for x in u[:, 0]
+        ]
         if f.max_faulty is not None:
             faulty = [j for j in range(nt) if kinds[j] != "normal"]
             if len(faulty) > f.max_faulty:
-                keep = set(sorted(faulty, key=lambda j: priority[j])[:f.max_faulty])
-                kinds = [k if (j in keep or k == "normal") else "normal" for j, k in enumerate(kinds)]
+                keep = set(sorted(faulty, key=lambda j: priority[j])[: f.max_faulty])
+                kinds = [
+                    k if (j in keep or k == "normal") else "normal" for j, k in enumerate(kinds)
+                ]
 
         def lerp(rng_, x):
             return rng_[0] + (rng_[1] - rng_[0]) * float(x)
@@ -499,7 +565,9 @@ class CampaignPlan:
             params[f"{col}.zeta"] = zeta if kind == "loss_of_effectiveness" else nan
             params[f"{col}.bias"] = bias if kind == "stuck" else nan
             params[f"{col}.hold"] = hold if kind == "poor_contact" else nan
-            params[f"{col}.severity"] = fault_severity(kind, zeta, bias, lo, hi, self.theta_max[thr - 1])
+            params[f"{col}.severity"] = fault_severity(
+                kind, zeta, bias, lo, hi, self.theta_max[thr - 1]
+            )
             if kind == "normal":
                 continue
             rec: dict = {"kind": kind, "thruster": thr, "start": onset}
@@ -552,7 +620,9 @@ class CampaignPlan:
         for path, v in values.items():
             set_path(data, path, copy.deepcopy(v))
         if faults is not None:
-            data["faults"] = (data["faults"] if self.campaign.faults.keep_base_faults else []) + faults
+            data["faults"] = (
+                data["faults"] if self.campaign.faults.keep_base_faults else []
+            ) + faults
         spec = self.campaign.controller(controller)
         data["controller"]["name"] = spec.name
         data["controller"]["variant"] = spec.variant
@@ -576,12 +646,22 @@ class CampaignPlan:
         if camp.faults is not None:
             bad = [t for t in self.fault_thrusters if t > n_thr]
             if bad:
-                raise ConfigError("faults.thrusters", f"thruster {bad[0]} does not exist (the base has {n_thr})")
-            if camp.faults.max_faulty is not None and camp.faults.max_faulty > len(self.fault_thrusters):
-                raise ConfigError("faults.max_faulty", f"{camp.faults.max_faulty} is more than the "
-                                  f"{len(self.fault_thrusters)} thrusters drawn")
-        labels = ([(f"fixed.{p}", p) for p in camp.fixed] + [(f"grid.{p}", p) for p in camp.grid]
-                  + [(f"draws[{j}].path", d.path) for j, d in enumerate(camp.draws)])
+                raise ConfigError(
+                    "faults.thrusters", f"thruster {bad[0]} does not exist (the base has {n_thr})"
+                )
+            if camp.faults.max_faulty is not None and camp.faults.max_faulty > len(
+                self.fault_thrusters
+            ):
+                raise ConfigError(
+                    "faults.max_faulty",
+                    f"{camp.faults.max_faulty} is more than the "
+                    f"{len(self.fault_thrusters)} thrusters drawn",
+                )
+        labels = (
+            [(f"fixed.{p}", p) for p in camp.fixed]
+            + [(f"grid.{p}", p) for p in camp.grid]
+            + [(f"draws[{j}].path", d.path) for j, d in enumerate(camp.draws)]
+        )
         for label, path in labels:
             try:
                 _locate(self.base, parse_path(path))
@@ -590,20 +670,25 @@ class CampaignPlan:
         key = camp.controllers[0].key
         base_ctrl = self.base["controller"]
         for g in range(min(camp.n_grid, 256)):
-            data, row = self.scenario_dict(g, key)
+            data, _ = self.scenario_dict(g, key)
             # controller names are checked against the registry apart (check_controllers)
             data["controller"].update(name=base_ctrl["name"], variant=base_ctrl["variant"])
             where = f"grid point {g}" if camp.grid else "run 0"
             if camp.faults is not None:
                 dur = float(data["simulation"]["duration"])
                 if camp.faults.onset[1] >= dur:
-                    raise ConfigError("faults.onset", f"upper bound {camp.faults.onset[1]} s is not "
-                                      f"before the end of the run ({dur:g} s, {where})")
+                    raise ConfigError(
+                        "faults.onset",
+                        f"upper bound {camp.faults.onset[1]} s is not "
+                        f"before the end of the run ({dur:g} s, {where})",
+                    )
             try:
                 validate_scenario(data)
             except ConfigError as exc:
-                lines = [f"{where} makes an invalid scenario: {ln}"
-                         for ln in (getattr(exc, "lines", None) or [str(exc)])]
+                lines = [
+                    f"{where} makes an invalid scenario: {ln}"
+                    for ln in (getattr(exc, "lines", None) or [str(exc)])
+                ]
                 src = _source_of(exc.field, labels)
                 raise _config_error([f"{src}: {ln}" for ln in lines] if src else lines) from None
 
@@ -611,7 +696,9 @@ class CampaignPlan:
 def _source_of(field: str, labels) -> str | None:
     """The campaign key that sets scenario ``field`` (or a parent/child of it), if any."""
     for label, path in labels:
-        if field == path or any(field.startswith(path + c) or path.startswith(field + c) for c in ".["):
+        if field == path or any(
+            field.startswith(path + c) or path.startswith(field + c) for c in ".["
+        ):
             return label
     return None
 
@@ -645,7 +732,9 @@ def flatten_metrics(metrics: dict) -> dict:
         if isinstance(v, list):
             per = name in REGISTRY and REGISTRY[name].per_thruster
             for k, x in enumerate(v):
-                out[f"{name}_T{k + 1}" if per else f"{name}_{k + 1}"] = float("nan") if x is None else float(x)
+                out[f"{name}_T{k + 1}" if per else f"{name}_{k + 1}"] = (
+                    float("nan") if x is None else float(x)
+                )
         elif name == "divergence_signal":
             out[name] = v or ""
         elif name == "divergence_time":
@@ -664,14 +753,14 @@ def run_pair(plan: CampaignPlan, run: int, controller: str) -> dict:
     from marine_ftc.scenario import validate_scenario
     from marine_ftc.simulate import simulate
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     row: dict = {"run": run, "controller": controller}
     try:
         data, params = plan.scenario_dict(run, controller)
         row.update(params)
         sc = validate_scenario(data)
         spec = plan.campaign.controller(controller)
-        res = simulate(sc, controller=spec.name, variant=spec.variant)
+        res = simulate(sc, controller=spec.name, variant=spec.variant, record_scenario=False)
         row.update(flatten_metrics(res.metrics))
         row["error"] = ""
     except MarineFTCError as exc:
@@ -679,6 +768,7 @@ def run_pair(plan: CampaignPlan, run: int, controller: str) -> dict:
     except Exception as exc:  # a controller bug must not stop the campaign
         row.update(diverged=False, error=f"{type(exc).__name__}: {exc}")
     row["worker_time_s"] = time.perf_counter() - t0
+    row["worker_cpu_s"] = time.process_time() - c0
     return row
 
 
@@ -690,7 +780,10 @@ def run_pairs(spec: str, pairs) -> tuple[list[dict], dict]:
     plan = plan_from_spec(spec)
     warm_up(spec)
     rows = [run_pair(plan, int(r), str(c)) for r, c in pairs]
-    return rows, {"worker": f"{socket.gethostname()}:{os.getpid()}", "ready_at": _READY_AT.get(spec)}
+    return rows, {
+        "worker": f"{socket.gethostname()}:{os.getpid()}",
+        "ready_at": _READY_AT.get(spec),
+    }
 
 
 _READY_AT: dict[str, float] = {}
@@ -732,7 +825,7 @@ def warm_up(spec: str) -> float:
 
 # ----------------------------------------------------------------------------- example
 
-EXAMPLE = '''\
+EXAMPLE = """\
 # marine-ftc campaign: a Monte Carlo over the paper scenario's thruster faults,
 # comparing PEFC, PFC and AOFC.   Run it with
 #     marine-ftc campaign example > paper-mc.toml
@@ -744,12 +837,12 @@ EXAMPLE = '''\
 
 name = "paper-monte-carlo"
 description = "random Table 1 faults on the paper's trajectory and current"
-base = "paper"            # a built-in scenario, a scenario TOML (relative to this file) or a [base] table
+base = "paper"            # built-in scenario, scenario TOML (relative to this file) or [base] table
 seed = 2023               # campaign seed
 runs = 200                # Monte Carlo draws (per grid point); `--runs N` overrides
-controllers = ["pefc", "pfc", "aofc"]   # or { name = "pefc", variant = "printed", label = "pefc-printed" }
-survival_threshold = 0.5  # m: a run survives if it stays bounded and rms_position_error_steady < this
-vary_noise_seed = true    # each draw gets its own simulation.seed (current noise, poor-contact draws)
+controllers = ["pefc", "pfc", "aofc"]   # or {name = "pefc", variant = "printed", label = "printed"}
+survival_threshold = 0.5  # m: survives = stays bounded and rms_position_error_steady < this
+vary_noise_seed = true    # each draw its own simulation.seed (current noise, poor-contact draws)
 
 # Keys set for every run (dotted paths into the scenario; tables nest as usual).
 [fixed]
@@ -763,9 +856,9 @@ kinds = ["normal", "loss_of_effectiveness", "stuck", "interruption", "poor_conta
 weights = [0.3, 0.25, 0.2, 0.05, 0.2]
 max_faulty = 3                    # four thrusters, three DOF: keep at least one healthy
 onset = [0.0, 60.0]               # s, uniform
-zeta = [0.2, 0.9]                 # loss_of_effectiveness: remaining effectiveness (Table 1: 0 < zeta < 1)
+zeta = [0.2, 0.9]                 # loss_of_effectiveness: remaining share (Table 1: 0 < zeta < 1)
 stuck_bias = [-100.0, 100.0]      # stuck: theta_s, N
-poor_contact_hold = [0.01, 1.0]   # poor_contact: s between redraws of zeta (paper scenario: 0.01)
+poor_contact_hold = [0.01, 1.0]   # poor_contact: s between redraws of zeta (paper: 0.01)
 poor_contact_zeta = [0.0, 1.0]    # poor_contact: zeta ~ U(lo, hi) (Table 1: 0-1 random)
 
 # Random parameters: a dotted path and a distribution
@@ -793,4 +886,4 @@ std = 0.5                         # m
 # [grid]
 # "controller.kinematic.k1" = [20.0, 40.0, 80.0]
 # "disturbance.noise_power" = [0.0, 100.0]
-'''
+"""

@@ -27,7 +27,7 @@ import signal
 import threading
 import time
 import uuid
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -38,7 +38,7 @@ from marine_ftc.errors import ConfigError, MarineFTCError
 
 KEY = ["run", "controller"]
 #: columns that vary from one execution to the next (excluded when comparing tables)
-TIMING_COLUMNS = ("wall_time_s", "worker_time_s")
+TIMING_COLUMNS = ("wall_time_s", "worker_time_s", "worker_cpu_s")
 MAX_CHUNK = 16
 
 
@@ -49,6 +49,7 @@ class CampaignError(MarineFTCError):
 
 
 # ----------------------------------------------------------------------------- storage
+
 
 def _fsync_dir(path: Path) -> None:
     with contextlib.suppress(OSError):
@@ -66,11 +67,15 @@ def _atomic_parquet(data: pd.DataFrame | list[dict], path: Path) -> None:
 
     tmp = path.with_name(f".{path.name}.{uuid.uuid4().hex[:8]}.tmp")
     if isinstance(data, list):
+        # every key of every row (an error row has no metric columns; from_pylist would take
+        # the first row's keys only)
+        columns = list(dict.fromkeys(k for row in data for k in row))
         try:  # pyarrow directly: ~5x faster than pandas for a few rows
-            table = pa.Table.from_pylist(data)
+            table = pa.table({c: [row.get(c) for row in data] for c in columns})
         except (pa.ArrowInvalid, pa.ArrowTypeError):  # e.g. a `choice` draw mixing types
-            table = pa.Table.from_pandas(pd.DataFrame(data).astype({"controller": str}),
-                                         preserve_index=False)
+            table = pa.Table.from_pandas(
+                pd.DataFrame(data).astype({"controller": str}), preserve_index=False
+            )
     else:
         table = pa.Table.from_pandas(data, preserve_index=False)
     pq.write_table(table, tmp)
@@ -143,7 +148,11 @@ class RunStore:
 
     def done_keys(self) -> set[tuple[int, str]]:
         df = self.read()
-        return set(zip(df["run"].astype(int), df["controller"].astype(str), strict=True)) if len(df) else set()
+        return (
+            set(zip(df["run"].astype(int), df["controller"].astype(str), strict=True))
+            if len(df)
+            else set()
+        )
 
     def consolidate(self) -> pd.DataFrame:
         """Merge the parts into runs.parquet (atomically), then delete the merged parts."""
@@ -170,19 +179,20 @@ class RunStore:
 
 # ----------------------------------------------------------------------------- chunks
 
+
 def make_chunks(pairs: list, workers: int, max_chunk: int = MAX_CHUNK) -> list[list]:
     """Guided self-scheduling: chunk size = remaining / (4 workers), within [1, max_chunk]."""
     chunks, i = [], 0
     while i < len(pairs):
         size = max(1, min(max_chunk, math.ceil((len(pairs) - i) / (4 * max(workers, 1)))))
-        chunks.append(pairs[i:i + size])
+        chunks.append(pairs[i : i + size])
         i += size
     return chunks
 
 
 # ----------------------------------------------------------------------------- executors
 
-_MAIN_PID: int | None = None
+_POOL_SPEC: dict = {}
 
 
 def _pool_init(spec: str, main_pid: int) -> None:
@@ -190,9 +200,7 @@ def _pool_init(spec: str, main_pid: int) -> None:
     campaign and the compiled kernels, and exit if the main process disappears."""
     from marine_ftc.campaign import plan_from_spec, warm_up
 
-    global _MAIN_PID
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    _MAIN_PID = main_pid
 
     def watchdog():
         while True:
@@ -203,16 +211,9 @@ def _pool_init(spec: str, main_pid: int) -> None:
                 os._exit(1)
 
     threading.Thread(target=watchdog, daemon=True).start()
+    _POOL_SPEC["spec"] = spec
     plan_from_spec(spec)
     warm_up(spec)
-
-
-_POOL_SPEC: dict = {}
-
-
-def _pool_init_spec(spec: str, main_pid: int) -> None:
-    _POOL_SPEC["spec"] = spec
-    _pool_init(spec, main_pid)
 
 
 def _pool_task(pairs):
@@ -257,8 +258,12 @@ class PoolExecutor(Executor):
 
         ctx = mp.get_context("forkserver")
         ctx.set_forkserver_preload(["marine_ftc._campaign_preload"])
-        return ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx,
-                                   initializer=_pool_init_spec, initargs=(self.spec, os.getpid()))
+        return ProcessPoolExecutor(
+            max_workers=self.workers,
+            mp_context=ctx,
+            initializer=_pool_init,
+            initargs=(self.spec, os.getpid()),
+        )
 
     def run(self, chunks):
         from concurrent.futures import FIRST_COMPLETED, wait
@@ -268,8 +273,8 @@ class PoolExecutor(Executor):
         restarts = 0
         while todo:
             self.pool = self._new_pool()
-            futures = {self.pool.submit(_pool_task, ch): j for j, ch in todo.items()}
             try:
+                futures = {self.pool.submit(_pool_task, ch): j for j, ch in todo.items()}
                 pending = set(futures)
                 while pending:
                     done, pending = wait(pending, timeout=0.5, return_when=FIRST_COMPLETED)
@@ -278,12 +283,13 @@ class PoolExecutor(Executor):
                         del todo[futures[fut]]
                         yield res
             except BrokenProcessPool:
-                # a worker died (OOM killer, signal): restart the pool, resubmit what is left
+                # a worker died (OOM killer, a signal): restart the pool, resubmit what is left
                 restarts += 1
                 self._shutdown()
                 if restarts > 3:
-                    raise CampaignError("the process pool broke four times; stopping "
-                                        "(finished runs are kept)") from None
+                    raise CampaignError(
+                        "the process pool broke four times; stopping (finished runs are kept)"
+                    ) from None
                 continue
             self._shutdown(wait=True)
 
@@ -324,13 +330,20 @@ class DaskExecutor(Executor):
             try:
                 self.client = Client(scheduler, timeout="20s")
             except OSError as exc:
-                raise CampaignError(f"cannot reach the Dask scheduler at {scheduler}: {exc}") from None
+                raise CampaignError(
+                    f"cannot reach the Dask scheduler at {scheduler}: {exc}"
+                ) from None
             self._own = True
         else:  # a cluster object
             self.client = Client(scheduler)
             self._own = True
-        self.workers = max(1, sum(w.get("nthreads", 1) for w in
-                                  self.client.scheduler_info().get("workers", {}).values()))
+        self.workers = max(
+            1,
+            sum(
+                w.get("nthreads", 1)
+                for w in self.client.scheduler_info().get("workers", {}).values()
+            ),
+        )
         self.futures = []
 
     def run(self, chunks):
@@ -340,8 +353,10 @@ class DaskExecutor(Executor):
         spec_key = f"marine-ftc-spec-{uuid.uuid4().hex}"
         # a task (not scattered data): if the worker holding it dies, the scheduler recomputes it
         spec_f = c.submit(_load_spec, self.spec, key=spec_key, pure=False)
-        self.futures = [c.submit(run_pairs, spec_f, ch, pure=False, key=f"marine-ftc-chunk-{uuid.uuid4().hex}")
-                        for ch in chunks]
+        self.futures = [
+            c.submit(run_pairs, spec_f, ch, pure=False, key=f"marine-ftc-chunk-{uuid.uuid4().hex}")
+            for ch in chunks
+        ]
         ac = as_completed(self.futures, with_results=True, raise_errors=False)
         failures = []
         for fut, res in ac:
@@ -352,8 +367,10 @@ class DaskExecutor(Executor):
             yield res
         spec_f.release()
         if failures:
-            raise CampaignError(f"{len(failures)} chunk(s) failed on the cluster (first: "
-                                f"{failures[0]!r}); finished runs are kept, rerun with --resume")
+            raise CampaignError(
+                f"{len(failures)} chunk(s) failed on the cluster (first: "
+                f"{failures[0]!r}); finished runs are kept, rerun with --resume"
+            )
 
     def stop(self) -> None:
         with contextlib.suppress(Exception):
@@ -374,6 +391,7 @@ def _cpu_count() -> int:
 
 
 # ----------------------------------------------------------------------------- the campaign
+
 
 @dataclass
 class CampaignOutcome:
@@ -406,7 +424,9 @@ def _changed_keys(a, b, prefix: str = "") -> list[str]:
     return [] if a == b else [prefix]
 
 
-def prepare_directory(camp: Campaign, out: Path, resume: bool) -> tuple[RunStore, Campaign, list[str]]:
+def prepare_directory(
+    camp: Campaign, out: Path, resume: bool
+) -> tuple[RunStore, Campaign, list[str]]:
     """Create ``out``, or check it holds the same campaign (``--resume``).
 
     A resumed campaign keeps the base scenario stored in ``DIR/campaign.json``, so the runs it
@@ -416,32 +436,52 @@ def prepare_directory(camp: Campaign, out: Path, resume: bool) -> tuple[RunStore
     notes: list[str] = []
     if store.has_results() or store.campaign_file.exists():
         if not resume:
-            raise ConfigError("--out", f"{out} already holds a campaign; pass --resume to continue "
-                              "it, or choose another directory")
+            raise ConfigError(
+                "--out",
+                f"{out} already holds a campaign; pass --resume to continue "
+                "it, or choose another directory",
+            )
         try:
             old = store.load_campaign()
         except Exception as exc:
             raise ConfigError("--resume", f"cannot read {store.campaign_file}: {exc}") from None
         if old.base != camp.base:
             changed = _changed_keys(old.base, camp.base)
-            notes.append(f"the base scenario has changed since this campaign started ({', '.join(changed[:4])}"
-                         f"{', ...' if len(changed) > 4 else ''}); continuing with the stored one")
+            more = ", ..." if len(changed) > 4 else ""
+            notes.append(
+                f"the base scenario has changed since this campaign started "
+                f"({', '.join(changed[:4])}{more}); continuing with the stored one"
+            )
             camp = camp.model_copy(update={"base": old.base})
         if old.identity() != camp.identity():
-            diff = [k for k in ("seed", "fixed", "faults", "draws", "grid", "vary_noise_seed")
-                    if getattr(old, k) != getattr(camp, k)]
-            raise ConfigError("--resume", f"{out} was made by a different campaign (differs in: "
-                              f"{', '.join(diff) or 'identity'}); only runs, controllers and "
-                              "survival_threshold may change on resume")
+            diff = [
+                k
+                for k in ("seed", "fixed", "faults", "draws", "grid", "vary_noise_seed")
+                if getattr(old, k) != getattr(camp, k)
+            ]
+            raise ConfigError(
+                "--resume",
+                f"{out} was made by a different campaign (differs in: "
+                f"{', '.join(diff) or 'identity'}); only runs, controllers and "
+                "survival_threshold may change on resume",
+            )
     store.create()
     store.save_campaign(camp)
     return store, camp, notes
 
 
-def run_campaign(camp: Campaign, out: str | Path, *, workers: int | None = None, scheduler=None,
-                 resume: bool = False, progress: bool = True, report: bool = True,
-                 on_chunk: Callable[[int, int], None] | None = None,
-                 max_chunk: int = MAX_CHUNK) -> CampaignOutcome:
+def run_campaign(
+    camp: Campaign,
+    out: str | Path,
+    *,
+    workers: int | None = None,
+    scheduler=None,
+    resume: bool = False,
+    progress: bool = True,
+    report: bool = True,
+    on_chunk: Callable[[int, int], None] | None = None,
+    max_chunk: int = MAX_CHUNK,
+) -> CampaignOutcome:
     """Run every (run, controller) pair of ``camp`` not yet in ``out``; write the table and the
     report.  ``workers``: process-pool size (default: all cores; 0: in this process);
     ``scheduler``: a Dask address, ``Client`` or ``LocalCluster`` instead of the pool.
@@ -461,8 +501,9 @@ def run_campaign(camp: Campaign, out: str | Path, *, workers: int | None = None,
     pairs = plan.pairs()
     done = store.done_keys()
     pending = [p for p in pairs if p not in done]
-    outcome = CampaignOutcome(out=out, total=len(pairs), skipped=len(pairs) - len(pending),
-                              notes=notes)
+    outcome = CampaignOutcome(
+        out=out, total=len(pairs), skipped=len(pairs) - len(pending), notes=notes
+    )
     spec = campaign_spec(camp)
     executor: Executor | None = None
     if pending:
@@ -509,8 +550,9 @@ def run_campaign(camp: Campaign, out: str | Path, *, workers: int | None = None,
     if report and len(outcome.table) and not outcome.interrupted:
         from marine_ftc.campaign_report import write_report
 
-        outcome.summary = write_report(out, outcome.table, camp,
-                                       complete=outcome.skipped + outcome.computed >= len(pairs))
+        outcome.summary = write_report(
+            out, outcome.table, camp, complete=outcome.skipped + outcome.computed >= len(pairs)
+        )
     outcome.elapsed_s = time.perf_counter() - t_start
     return outcome
 
@@ -527,22 +569,52 @@ class _NoBar:
 
 
 class _Bar:
-    """A rich progress bar on stderr: runs done / total, rate, elapsed, ETA."""
+    """A rich progress bar on stderr: runs done / total, rate, elapsed, ETA.
+
+    Rate and ETA count the runs finished by this session since it started (start-up
+    included), which is steadier than rich's windowed estimate when chunks arrive in bursts."""
 
     def __init__(self, total: int, completed: int, name: str):
         from rich.console import Console
-        from rich.progress import (BarColumn, MofNCompleteColumn, Progress, ProgressColumn,
-                                   TextColumn, TimeElapsedColumn, TimeRemainingColumn)
+        from rich.progress import (
+            BarColumn,
+            MofNCompleteColumn,
+            Progress,
+            ProgressColumn,
+            TextColumn,
+            TimeElapsedColumn,
+        )
         from rich.text import Text
+
+        start, initial = time.monotonic(), completed
+
+        def rate(task) -> float:
+            dt = time.monotonic() - start
+            return (task.completed - initial) / dt if dt > 0 else 0.0
 
         class Rate(ProgressColumn):
             def render(self, task):
-                return Text(f"{task.speed:.1f} runs/s" if task.speed else "- runs/s")
+                r = rate(task)
+                return Text(f"{r:.1f} runs/s" if r > 0 else "- runs/s")
 
-        self.progress = Progress(TextColumn("[bold]{task.description}"), BarColumn(),
-                                 MofNCompleteColumn(), Rate(), TimeElapsedColumn(),
-                                 TextColumn("eta"), TimeRemainingColumn(),
-                                 console=Console(stderr=True), transient=False)
+        class Eta(ProgressColumn):
+            def render(self, task):
+                r = rate(task)
+                if r <= 0:
+                    return Text("eta -:--:--")
+                sec = round((task.total - task.completed) / r)
+                return Text(f"eta {sec // 3600}:{sec // 60 % 60:02d}:{sec % 60:02d}")
+
+        self.progress = Progress(
+            TextColumn("[bold]{task.description}"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            Rate(),
+            TimeElapsedColumn(),
+            Eta(),
+            console=Console(stderr=True),
+            transient=False,
+        )
         self.task = self.progress.add_task(name, total=total, completed=completed)
 
     def __enter__(self):
@@ -564,7 +636,3 @@ def _progress(enabled: bool, total: int, completed: int, name: str):
 def comparable(df: pd.DataFrame) -> pd.DataFrame:
     """The table without its timing columns (what must be identical between executions)."""
     return normalize_table(df.drop(columns=[c for c in TIMING_COLUMNS if c in df]))
-
-
-def iter_rows(df: pd.DataFrame) -> Iterable[dict]:
-    return df.to_dict("records")

@@ -8,6 +8,7 @@ Distributions are over the bounded runs (a diverged run's integrals cover a shor
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 from pathlib import Path
@@ -54,10 +55,19 @@ def _stats(x: pd.Series) -> dict:
     x = x.astype(float).dropna()
     out = {"n": int(x.size)}
     if x.size == 0:
-        return out | {"mean": None, "std": None, "min": None, "max": None,
-                      **{f"q{round(q * 100):02d}": None for q in QUANTILES}}
-    out.update(mean=float(x.mean()), std=float(x.std(ddof=1)) if x.size > 1 else 0.0,
-               min=float(x.min()), max=float(x.max()))
+        return out | {
+            "mean": None,
+            "std": None,
+            "min": None,
+            "max": None,
+            **{f"q{round(q * 100):02d}": None for q in QUANTILES},
+        }
+    out.update(
+        mean=float(x.mean()),
+        std=float(x.std(ddof=1)) if x.size > 1 else 0.0,
+        min=float(x.min()),
+        max=float(x.max()),
+    )
     for q in QUANTILES:
         out[f"q{round(q * 100):02d}"] = float(x.quantile(q))
     return out
@@ -66,8 +76,12 @@ def _stats(x: pd.Series) -> dict:
 def _survival(ok: pd.Series) -> dict:
     n, k = int(ok.size), int(ok.sum())
     lo, hi = wilson_interval(k, n)
-    return {"runs": n, "survived": k, "rate": k / n if n else None,
-            "ci95": [None if math.isnan(lo) else lo, None if math.isnan(hi) else hi]}
+    return {
+        "runs": n,
+        "survived": k,
+        "rate": k / n if n else None,
+        "ci95": [None if math.isnan(lo) else lo, None if math.isnan(hi) else hi],
+    }
 
 
 def fault_columns(df: pd.DataFrame) -> list[str]:
@@ -83,14 +97,23 @@ def _kind_severity_long(df: pd.DataFrame, ok: pd.Series) -> pd.DataFrame:
         mask = kind.notna() & (kind != "normal")
         if not mask.any():
             continue
-        frames.append(pd.DataFrame({"controller": df.loc[mask, "controller"], "kind": kind[mask],
-                                    "severity": df.loc[mask, f"fault.{t}.severity"].astype(float),
-                                    "ok": ok[mask]}))
+        frames.append(
+            pd.DataFrame(
+                {
+                    "controller": df.loc[mask, "controller"],
+                    "kind": kind[mask],
+                    "severity": df.loc[mask, f"fault.{t}.severity"].astype(float),
+                    "ok": ok[mask],
+                }
+            )
+        )
     if not frames:
         return pd.DataFrame(columns=["controller", "kind", "severity", "ok", "bin"])
     long = pd.concat(frames, ignore_index=True)
     edges = np.asarray(SEVERITY_BINS)
-    long["bin"] = np.clip(np.searchsorted(edges, long["severity"], side="right") - 1, 0, len(edges) - 2)
+    long["bin"] = np.clip(
+        np.searchsorted(edges, long["severity"], side="right") - 1, 0, len(edges) - 2
+    )
     return long
 
 
@@ -105,20 +128,30 @@ def summarize(df: pd.DataFrame, camp: Campaign, complete: bool = True) -> dict:
     order += [c for c in df["controller"].unique() if c not in order] if len(df) else []
     df = df[df["controller"].isin(order) & (df["run"] < camp.n_runs)]
     ok = survived(df, thr)
-    summary = {"campaign": camp.name, "description": camp.description, "complete": complete,
-               "survival_threshold_m": thr, "survival_definition":
-               "no error, not diverged, and rms_position_error_steady < survival_threshold",
-               "runs_per_controller": camp.n_runs, "controllers": {}}
+    summary = {
+        "campaign": camp.name,
+        "description": camp.description,
+        "complete": complete,
+        "survival_threshold_m": thr,
+        "survival_definition": "no error, not diverged, and "
+        "rms_position_error_steady < survival_threshold",
+        "runs_per_controller": camp.n_runs,
+        "controllers": {},
+    }
     long = _kind_severity_long(df, ok)
+    grid_points = list(itertools.product(*camp.grid.values())) if camp.grid else []
     for key in order:
         sel = df["controller"] == key
         if not sel.any():
             continue
         d = df[sel]
         bounded = d[(d["error"] == "") & ~d["diverged"].astype(bool)] if "error" in d else d
-        entry = {"survival": _survival(ok[sel]), "diverged": int(d["diverged"].astype(bool).sum()),
-                 "errors": int((d["error"] != "").sum()) if "error" in d else 0,
-                 "distributions": {}}
+        entry = {
+            "survival": _survival(ok[sel]),
+            "diverged": int(d["diverged"].astype(bool).sum()),
+            "errors": int((d["error"] != "").sum()) if "error" in d else 0,
+            "distributions": {},
+        }
         for name, unit in DISTRIBUTIONS:
             if name in d:
                 entry["distributions"][name] = {"unit": unit, **_stats(bounded[name])}
@@ -127,15 +160,26 @@ def summarize(df: pd.DataFrame, camp: Campaign, complete: bool = True) -> dict:
         ks = long[long["controller"] == key]
         entry["by_fault"] = {
             kind: {_bin_label(int(b)): _survival(g["ok"]) for b, g in gk.groupby("bin")}
-            for kind, gk in ks.groupby("kind")}
+            for kind, gk in ks.groupby("kind")
+        }
         if camp.grid:
             entry["by_grid_point"] = []
             for g, dg in d.groupby("grid_point"):
-                gp = {p: _json_value(dg.iloc[0].get(p, dg.iloc[0].get(f"{p}[0]"))) for p in camp.grid}
-                rms = dg["rms_position_error_steady"] if "rms_position_error_steady" in dg else pd.Series([])
-                entry["by_grid_point"].append({"grid_point": int(g), "values": gp,
-                                               "survival": _survival(ok[dg.index]),
-                                               "median_rms_position_error_steady": _json_value(rms.median())})
+                point = grid_points[int(g)] if int(g) < len(grid_points) else ()
+                gp = dict(zip(camp.grid, point, strict=False))
+                rms = (
+                    dg["rms_position_error_steady"]
+                    if "rms_position_error_steady" in dg
+                    else pd.Series([])
+                )
+                entry["by_grid_point"].append(
+                    {
+                        "grid_point": int(g),
+                        "values": gp,
+                        "survival": _survival(ok[dg.index]),
+                        "median_rms_position_error_steady": _json_value(rms.median()),
+                    }
+                )
         summary["controllers"][key] = entry
     return summary
 
@@ -169,16 +213,37 @@ def controller_rows(summary: dict) -> list[list[str]]:
             return _fmt(dist.get(name, {}).get("q50"))
 
         s = e["survival"]
-        rows.append([key, str(s["runs"]), str(s["survived"]), _pct(s), str(e["diverged"]),
-                     str(e["errors"]), med("rms_position_error_steady"),
-                     med("rms_heading_error_steady"), med("thrust_applied_total"),
-                     med("thrust_command_total"), med("update_frequency")])
+        rows.append(
+            [
+                key,
+                str(s["runs"]),
+                str(s["survived"]),
+                _pct(s),
+                str(e["diverged"]),
+                str(e["errors"]),
+                med("rms_position_error_steady"),
+                med("rms_heading_error_steady"),
+                med("thrust_applied_total"),
+                med("thrust_command_total"),
+                med("update_frequency"),
+            ]
+        )
     return rows
 
 
-CONTROLLER_HEADER = ["controller", "runs", "survived", "survival [95% CI]", "diverged", "errors",
-                     "RMS pos. err. (m)", "RMS heading err. (rad)",
-                     "thrust applied (N s)", "thrust command (N s)", "update freq."]
+CONTROLLER_HEADER = [
+    "controller",
+    "runs",
+    "survived",
+    "survival [95% CI]",
+    "diverged",
+    "errors",
+    "RMS pos. err. (m)",
+    "RMS heading err. (rad)",
+    "thrust applied (N s)",
+    "thrust command (N s)",
+    "update freq.",
+]
 
 
 def _md_table(header, rows) -> list[str]:
@@ -193,24 +258,43 @@ def summary_markdown(summary: dict) -> str:
         lines += [summary["description"], ""]
     if not summary["complete"]:
         lines += ["**Incomplete**: not every run has finished (rerun with `--resume`).", ""]
-    lines += [f"Survival: {summary['survival_definition']} "
-              f"({summary['survival_threshold_m']:g} m). Interval: 95 % Wilson score. "
-              f"Distributions over bounded runs.", ""]
-    lines += _md_table(CONTROLLER_HEADER, controller_rows(summary)) + [""]
-    lines += ["Errors are steady-state RMS; errors, thrust and update frequency are medians over "
-              "bounded runs.", ""]
+    lines += [
+        f"Survival: {summary['survival_definition']} "
+        f"({summary['survival_threshold_m']:g} m). Interval: 95 % Wilson score. "
+        f"Distributions over bounded runs.",
+        "",
+    ]
+    lines += [*_md_table(CONTROLLER_HEADER, controller_rows(summary)), ""]
+    lines += [
+        "Errors are steady-state RMS; errors, thrust and update frequency are medians over "
+        "bounded runs.",
+        "",
+    ]
     lines += ["## Distributions", ""]
     qs = [f"q{round(q * 100):02d}" for q in QUANTILES]
     header = ["controller", "metric", "unit", "n", "mean", "std", *qs]
     rows = []
     for key, e in summary["controllers"].items():
         for name, st in e["distributions"].items():
-            rows.append([key, name, st["unit"], str(st["n"]), _fmt(st["mean"]), _fmt(st["std"]),
-                         *[_fmt(st[q]) for q in qs]])
-    lines += _md_table(header, rows) + [""]
+            rows.append(
+                [
+                    key,
+                    name,
+                    st["unit"],
+                    str(st["n"]),
+                    _fmt(st["mean"]),
+                    _fmt(st["std"]),
+                    *[_fmt(st[q]) for q in qs],
+                ]
+            )
+    lines += [*_md_table(header, rows), ""]
     if any(e["by_fault"] for e in summary["controllers"].values()):
-        lines += ["## Survival by fault kind and severity", "",
-                  "Each faulty thruster of a run counts that run in its (kind, severity) cell.", ""]
+        lines += [
+            "## Survival by fault kind and severity",
+            "",
+            "Each faulty thruster of a run counts that run in its (kind, severity) cell.",
+            "",
+        ]
         header = ["controller", "kind", *[_bin_label(b) for b in range(len(SEVERITY_BINS) - 1)]]
         rows = []
         for key, e in summary["controllers"].items():
@@ -220,22 +304,39 @@ def summary_markdown(summary: dict) -> str:
                     s = bins.get(_bin_label(b))
                     cells.append(f"{100 * s['rate']:.0f} % ({s['runs']})" if s else "-")
                 rows.append([key, kind, *cells])
-        lines += _md_table(header, rows) + [""]
+        lines += [*_md_table(header, rows), ""]
     if any("by_grid_point" in e for e in summary["controllers"].values()):
         lines += ["## By grid point", ""]
-        header = ["controller", "grid point", "values", "survival [95% CI]", "median RMS pos. err. (m)"]
+        header = [
+            "controller",
+            "grid point",
+            "values",
+            "survival [95% CI]",
+            "median RMS pos. err. (m)",
+        ]
         rows = []
         for key, e in summary["controllers"].items():
             for gp in e.get("by_grid_point", []):
                 vals = ", ".join(f"{k} = {v}" for k, v in gp["values"].items())
-                rows.append([key, str(gp["grid_point"]), vals, _pct(gp["survival"]),
-                             _fmt(gp["median_rms_position_error_steady"])])
-        lines += _md_table(header, rows) + [""]
-    lines += ["Plots: `errors.png`, `thrust.png`, `survival_heatmap.png`, `thrust_vs_error.png`.", ""]
+                rows.append(
+                    [
+                        key,
+                        str(gp["grid_point"]),
+                        vals,
+                        _pct(gp["survival"]),
+                        _fmt(gp["median_rms_position_error_steady"]),
+                    ]
+                )
+        lines += [*_md_table(header, rows), ""]
+    lines += [
+        "Plots: `errors.png`, `thrust.png`, `survival_heatmap.png`, `thrust_vs_error.png`.",
+        "",
+    ]
     return "\n".join(lines)
 
 
 # ----------------------------------------------------------------------------- plots
+
 
 def _boxes(ax, data, labels, title, ylabel, log=False):
     vals = [np.asarray(d, float)[np.isfinite(d)] for d in data]
@@ -266,12 +367,24 @@ def write_plots(out: Path, df: pd.DataFrame, camp: Campaign) -> list[Path]:
 
     # error distributions
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
-    _boxes(axes[0], [col(bounded[bounded.controller == k], "rms_position_error_steady") for k in keys],
-           keys, "steady-state RMS position error (bounded runs)", "m", log=True)
+    _boxes(
+        axes[0],
+        [col(bounded[bounded.controller == k], "rms_position_error_steady") for k in keys],
+        keys,
+        "steady-state RMS position error (bounded runs)",
+        "m",
+        log=True,
+    )
     axes[0].axhline(camp.survival_threshold, color="C3", ls="--", lw=1, label="survival threshold")
     axes[0].legend(fontsize=8)
-    _boxes(axes[1], [col(bounded[bounded.controller == k], "rms_heading_error_steady") for k in keys],
-           keys, "steady-state RMS heading error (bounded runs)", "rad", log=True)
+    _boxes(
+        axes[1],
+        [col(bounded[bounded.controller == k], "rms_heading_error_steady") for k in keys],
+        keys,
+        "steady-state RMS heading error (bounded runs)",
+        "rad",
+        log=True,
+    )
     fig.tight_layout()
     paths.append(out / "errors.png")
     fig.savefig(paths[-1], dpi=110)
@@ -279,10 +392,15 @@ def write_plots(out: Path, df: pd.DataFrame, camp: Campaign) -> list[Path]:
 
     # thrust and update distributions
     fig, axes = plt.subplots(1, 3, figsize=(13, 4))
-    for ax, (name, unit, title) in zip(axes, [
+    for ax, (name, unit, title) in zip(
+        axes,
+        [
             ("thrust_applied_total", "N s", "thrust applied, sum over thrusters"),
             ("thrust_command_total", "N s", "thrust command, sum over thrusters"),
-            ("update_frequency", "1", "update frequency")], strict=True):
+            ("update_frequency", "1", "update frequency"),
+        ],
+        strict=True,
+    ):
         _boxes(ax, [col(bounded[bounded.controller == k], name) for k in keys], keys, title, unit)
     fig.tight_layout()
     paths.append(out / "thrust.png")
@@ -291,10 +409,15 @@ def write_plots(out: Path, df: pd.DataFrame, camp: Campaign) -> list[Path]:
 
     # survival by fault kind x severity
     long = _kind_severity_long(df, ok)
-    kinds = [k for k in ("loss_of_effectiveness", "stuck", "interruption", "poor_contact")
-             if k in set(long["kind"])]
+    kinds = [
+        k
+        for k in ("loss_of_effectiveness", "stuck", "interruption", "poor_contact")
+        if k in set(long["kind"])
+    ]
     nb = len(SEVERITY_BINS) - 1
-    fig, axes = plt.subplots(1, max(len(keys), 1), figsize=(4.2 * max(len(keys), 1), 3.4), squeeze=False)
+    fig, axes = plt.subplots(
+        1, max(len(keys), 1), figsize=(4.2 * max(len(keys), 1), 3.4), squeeze=False
+    )
     im = None
     for ax, key in zip(axes[0], keys, strict=False):
         grid = np.full((len(kinds), nb), np.nan)
@@ -308,8 +431,14 @@ def write_plots(out: Path, df: pd.DataFrame, camp: Campaign) -> list[Path]:
         for i in range(len(kinds)):
             for b in range(nb):
                 if count[i, b]:
-                    ax.text(b, i, f"{100 * grid[i, b]:.0f}%\n({count[i, b]})", ha="center",
-                            va="center", fontsize=7)
+                    ax.text(
+                        b,
+                        i,
+                        f"{100 * grid[i, b]:.0f}%\n({count[i, b]})",
+                        ha="center",
+                        va="center",
+                        fontsize=7,
+                    )
         ax.set_xticks(range(nb), [_bin_label(b) for b in range(nb)], fontsize=7)
         ax.set_yticks(range(len(kinds)), [k.replace("_", " ") for k in kinds], fontsize=8)
         ax.set_xlabel("severity")
@@ -346,15 +475,27 @@ def write_report(out: str | Path, df: pd.DataFrame, camp: Campaign, complete: bo
     """DIR/summary.json, DIR/summary.md and the plots; returns the summary."""
     out = Path(out)
     summary = summarize(df, camp, complete=complete)
-    (out / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=False,
-                                                 default=_json_value))
+    (out / "summary.json").write_text(
+        json.dumps(summary, indent=2, allow_nan=False, default=_json_value)
+    )
     (out / "summary.md").write_text(summary_markdown(summary))
     write_plots(out, df, camp)
     return summary
 
 
-SHORT_HEADER = ["controller", "runs", "ok", "survival [95% CI]", "div.", "err.", "pos. err. m",
-                "head. err. rad", "thrust appl. N s", "thrust cmd N s", "upd. freq."]
+SHORT_HEADER = [
+    "controller",
+    "runs",
+    "ok",
+    "survival [95% CI]",
+    "div.",
+    "err.",
+    "pos. err. m",
+    "head. err. rad",
+    "thrust appl. N s",
+    "thrust cmd N s",
+    "upd. freq.",
+]
 
 
 def console():
@@ -369,10 +510,12 @@ def compare_table(summary: dict):
     """A rich table of the per-controller summary (``marine-ftc campaign compare``)."""
     from rich.table import Table
 
-    table = Table(title=f"campaign {summary['campaign']}"
-                  + ("" if summary["complete"] else " (incomplete)")
-                  + f": survival = bounded and RMS position error < {summary['survival_threshold_m']:g} m",
-                  caption="errors (steady-state RMS), thrust and update frequency: medians over bounded runs")
+    table = Table(
+        title=f"campaign {summary['campaign']}"
+        + ("" if summary["complete"] else " (incomplete)")
+        + f": survival = bounded and RMS position error < {summary['survival_threshold_m']:g} m",
+        caption="errors (steady-state RMS), thrust and update frequency: medians over bounded runs",
+    )
     for j, h in enumerate(SHORT_HEADER):
         table.add_column(h, justify="left" if j == 0 else "right")
     for row in controller_rows(summary):

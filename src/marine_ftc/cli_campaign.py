@@ -28,10 +28,13 @@ class _DefaultRunGroup(TyperGroup):
 
 
 campaign_app = typer.Typer(
-    cls=_DefaultRunGroup, no_args_is_help=True, add_completion=False,
+    cls=_DefaultRunGroup,
+    no_args_is_help=True,
+    add_completion=False,
     help="Monte Carlo campaigns and parameter sweeps: `campaign FILE.toml [--out DIR] "
     "[--workers N] [--scheduler ADDRESS] [--resume] [--runs N]`, `campaign example`, "
-    "`campaign compare DIR`.")
+    "`campaign compare DIR`.",
+)
 
 
 def _fail(exc: MarineFTCError) -> None:
@@ -47,13 +50,23 @@ def _sigterm_as_interrupt(signum, frame):
 @campaign_app.command("run")
 def run_cmd(
     file: Annotated[Path, typer.Argument(help="campaign TOML (see `marine-ftc campaign example`)")],
-    out: Annotated[Path | None, typer.Option(help="output directory (default: out/<campaign name>)")] = None,
-    workers: Annotated[int | None, typer.Option(help="local worker processes (default: all cores; "
-                                                "0: in this process)")] = None,
-    scheduler: Annotated[str | None, typer.Option(help="Dask scheduler address, e.g. tcp://host:8786")] = None,
-    resume: Annotated[bool, typer.Option("--resume", help="continue a campaign in DIR, "
-                                         "skipping its finished runs")] = False,
-    runs: Annotated[int | None, typer.Option(help="override the number of Monte Carlo draws")] = None,
+    out: Annotated[
+        Path | None, typer.Option(help="output directory (default: out/<campaign name>)")
+    ] = None,
+    workers: Annotated[
+        int | None,
+        typer.Option(help="local worker processes (default: all cores; 0: in this process)"),
+    ] = None,
+    scheduler: Annotated[
+        str | None, typer.Option(help="Dask scheduler address, e.g. tcp://host:8786")
+    ] = None,
+    resume: Annotated[
+        bool,
+        typer.Option("--resume", help="continue a campaign in DIR, skipping its finished runs"),
+    ] = False,
+    runs: Annotated[
+        int | None, typer.Option(help="override the number of Monte Carlo draws")
+    ] = None,
     progress: Annotated[bool, typer.Option(help="show a progress bar")] = True,
 ) -> None:
     """Run a campaign: DIR/runs.parquet (one row per run and controller), DIR/summary.json,
@@ -66,20 +79,34 @@ def run_cmd(
         typer.echo("error: --workers: must be >= 0", err=True)
         raise typer.Exit(2)
     if workers is not None and scheduler is not None:
-        typer.echo("error: --workers: not used with --scheduler (the cluster has its workers)", err=True)
+        typer.echo(
+            "error: --workers: not used with --scheduler (the cluster has its workers)", err=True
+        )
         raise typer.Exit(2)
     old = signal.signal(signal.SIGTERM, _sigterm_as_interrupt)
     try:
         camp = load_campaign(file, runs=runs)
         out = out or Path("out") / camp.name
-        where = scheduler or (f"{workers} local workers" if workers else
-                              "this process" if workers == 0 else "all local cores")
-        typer.echo(f"campaign '{camp.name}': {camp.n_runs} runs x {len(camp.controllers)} "
-                   f"controllers on {where} -> {out}", err=True)
-        res = run_campaign(camp, out, workers=workers, scheduler=scheduler, resume=resume,
-                           progress=progress)
+        where = scheduler or (
+            f"{workers} local workers"
+            if workers
+            else "this process"
+            if workers == 0
+            else "all local cores"
+        )
+        typer.echo(
+            f"campaign '{camp.name}': {camp.n_runs} runs x {len(camp.controllers)} "
+            f"controllers on {where} -> {out}",
+            err=True,
+        )
+        res = run_campaign(
+            camp, out, workers=workers, scheduler=scheduler, resume=resume, progress=progress
+        )
     except MarineFTCError as exc:
         _fail(exc)
+    except OSError as exc:  # e.g. DIR not writable
+        typer.echo(f"error: {exc}", err=True)
+        raise typer.Exit(1) from None
     finally:
         signal.signal(signal.SIGTERM, old)
     done = res.skipped + res.computed
@@ -87,16 +114,24 @@ def run_cmd(
         typer.echo(f"note: {note}", err=True)
     if res.summary is not None:
         console().print(compare_table(res.summary))
-    typer.echo(f"{res.computed} runs computed, {res.skipped} already there, {done}/{res.total} "
-               f"finished in {res.elapsed_s:.1f} s; wrote {out / 'runs.parquet'}"
-               + (f", {out / 'summary.md'}" if res.summary is not None else ""), err=True)
+    typer.echo(
+        f"{res.computed} runs computed, {res.skipped} already there, {done}/{res.total} "
+        f"finished in {res.elapsed_s:.1f} s; wrote {out / 'runs.parquet'}"
+        + (f", {out / 'summary.md'}" if res.summary is not None else ""),
+        err=True,
+    )
     if res.errors:
-        typer.echo(f"warning: {res.errors} runs could not be built or run (see the 'error' column)",
-                   err=True)
+        typer.echo(
+            f"warning: {res.errors} runs could not be built or run (see the 'error' column)",
+            err=True,
+        )
     if res.interrupted:
-        typer.echo(f"interrupted: {done}/{res.total} runs finished and kept in {out / 'runs.parquet'} "
-                   f"(`marine-ftc campaign compare {out}` shows them); continue with "
-                   f"`marine-ftc campaign {file} --out {out} --resume`", err=True)
+        typer.echo(
+            f"interrupted: {done}/{res.total} runs finished and kept in {out / 'runs.parquet'} "
+            f"(`marine-ftc campaign compare {out}` shows them); continue with "
+            f"`marine-ftc campaign {file} --out {out} --resume`",
+            err=True,
+        )
         raise typer.Exit(130)
 
 

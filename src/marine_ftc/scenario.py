@@ -363,8 +363,13 @@ def control_context(sc: Scenario):
                           rotation_law=k.law == "rotation")
 
 
-def compile_scenario(sc: Scenario, controller=None, variant: str | None = None):
-    """Scenario -> :class:`~marine_ftc.simulate.SimulationInputs` (flat arrays, seeded draws)."""
+def compile_scenario(sc: Scenario, controller=None, variant: str | None = None,
+                     record_scenario: bool = True):
+    """Scenario -> :class:`~marine_ftc.simulate.SimulationInputs` (flat arrays, seeded draws).
+
+    ``record_scenario`` stores the scenario as TOML in the dataset's attributes (about 5 ms;
+    campaigns, which keep the varied parameters themselves, switch it off).
+    """
     from marine_ftc.controllers import build_controller
     from marine_ftc.disturbance import compile_disturbance
     from marine_ftc.simulate import SimulationInputs
@@ -398,7 +403,8 @@ def compile_scenario(sc: Scenario, controller=None, variant: str | None = None):
     d = s.divergence
     bounds = np.array([d.max_position, d.max_position, d.max_heading, d.max_speed, d.max_speed,
                        d.max_yaw_rate])
-    meta = {"scenario_name": sc.name, "scenario_toml": to_toml(sc), "seed": s.seed,
+    meta = {"scenario_name": sc.name, "scenario_toml": to_toml(sc) if record_scenario else "",
+            "seed": s.seed,
             "controller_variant": variant_name or "", "marine_ftc_version": _version()}
     return SimulationInputs(
         scenario=sc, controller=ctrl, dt=s.dt, n_sub=n_sub, n_ticks=n_ticks,

@@ -339,17 +339,19 @@ def build_dataset(inp: SimulationInputs, logs: dict, done: int):
 
 
 def simulate(scenario, controller=None, *, variant: str | None = None, raise_on_divergence=False,
-             progress=None) -> SimulationResult:
+             progress=None, record_scenario: bool = True) -> SimulationResult:
     """Simulate a :class:`~marine_ftc.scenario.Scenario`.
 
     ``controller`` is a registered controller name (default: the scenario's), or any object
     satisfying the controller protocol.  ``variant`` selects a controller variant
     (e.g. ``"printed"`` or ``"repaired"`` for PEFC).  With ``raise_on_divergence`` a diverged
-    run raises :class:`DivergenceError` carrying the partial result.
+    run raises :class:`DivergenceError` carrying the partial result.  ``record_scenario=False``
+    leaves the scenario TOML out of the dataset's attributes (it costs ~5 ms a run).
     """
     from marine_ftc.scenario import compile_scenario
 
-    inp = compile_scenario(scenario, controller=controller, variant=variant)
+    inp = compile_scenario(scenario, controller=controller, variant=variant,
+                           record_scenario=record_scenario)
     res = run_inputs(inp, progress=progress)
     if res.diverged and raise_on_divergence:
         raise DivergenceError(res.divergence_time, res.divergence_signal, res)

@@ -39,13 +39,12 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 from marine_ftc.controllers.base import CompiledController
 from marine_ftc.controllers.common import (
     ControlContext,
-    error_limits,
     gmat,
     gpinv,
     header_size,
     pack_header,
 )
-from marine_ftc.controllers.kinematic import KIN_SIZE, kinematic_law
+from marine_ftc.controllers.kinematic import KIN_SIZE, kinematic_step
 from marine_ftc.vehicle import hydrodynamic_forces
 
 KIND = 2
@@ -156,11 +155,7 @@ def aofc_step(p, s, t, x, ref, cmd, diag):
     f = s[_S_F:_S_F + 3]
     tau = s[_S_TAU:_S_TAU + 3]
     # body accelerations for dY_d/dt: backward difference of the measured velocity
-    for a in range(3):
-        acc[a] = (x[3 + a] - s[a]) / ts if s[3] > 0.0 else 0.0
-        s[a] = x[3 + a]
-    s[3] = 1.0
-    kinematic_law(x, ref, p[2], p[3], p[4], p[5], acc, kin, error_limits(p, n))  # Eqs. 2, 5-7
+    kinematic_step(p, s, x, ref, acc, kin)  # Eqs. 2, 5-7
     if p[H + _P_MODEL] > 0.0:
         hydrodynamic_forces(x[3], x[4], x[5], plant, f)
     else:

@@ -20,8 +20,8 @@ from numba import njit
 from pydantic import BaseModel, ConfigDict, Field
 
 from marine_ftc.controllers.base import CompiledController
-from marine_ftc.controllers.common import ControlContext, error_limits, gpinv, header_size, pack_header
-from marine_ftc.controllers.kinematic import KIN_SIZE, kinematic_law
+from marine_ftc.controllers.common import ControlContext, gpinv, header_size, pack_header
+from marine_ftc.controllers.kinematic import KIN_SIZE, kinematic_step
 from marine_ftc.vehicle import hydrodynamic_forces
 
 KIND = 0
@@ -67,14 +67,8 @@ def baseline_step(p, s, t, x, ref, cmd, diag):
     H = header_size(n)
     plant = p[6:15]
     acc = np.zeros(3)
-    if s[3] > 0.0:
-        for a in range(3):
-            acc[a] = (x[3 + a] - s[a]) / ts
-    for a in range(3):
-        s[a] = x[3 + a]
-    s[3] = 1.0
     kin = np.zeros(KIN_SIZE)
-    kinematic_law(x, ref, p[2], p[3], p[4], p[5], acc, kin, error_limits(p, n))
+    kinematic_step(p, s, x, ref, acc, kin)
     f = np.zeros(3)
     if p[H + 3] > 0.0:
         hydrodynamic_forces(x[3], x[4], x[5], plant, f)

@@ -72,7 +72,7 @@ def gpinv(p: np.ndarray, n: int, i: int, a: int) -> float:
 
 
 @njit(cache=True)
-def error_limits(p: np.ndarray, n: int) -> np.ndarray:
+def kinematic_options(p: np.ndarray, n: int) -> np.ndarray:
     """The kinematic options from the header: error-saturation limits (3), law flag."""
     return p[15 + 7 * n:19 + 7 * n]
 

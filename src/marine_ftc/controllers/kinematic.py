@@ -27,6 +27,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from marine_ftc.controllers.common import kinematic_options
+
 # layout of ``out``: e(3), Y_d(3), dY_d(3), u_p(3), Y_e(3)
 KIN_SIZE = 15
 
@@ -133,3 +135,21 @@ def kinematic_law(
     out[12] = u - u_d
     out[13] = v - v_d
     out[14] = r - r_d
+
+
+@njit(cache=True)
+def kinematic_step(p: np.ndarray, s: np.ndarray, x: np.ndarray, ref: np.ndarray,
+                   acc: np.ndarray, kin: np.ndarray) -> None:
+    """The shared first block of every compiled controller, on the common header ``p``.
+
+    ``s[0:3]`` holds the previous measured velocity and ``s[3]`` whether there is one (the
+    layout every controller's state starts with): ``acc`` gets their backward difference
+    (0 at the first sample), ``s`` the current velocity, ``kin`` the laws of Eqs. 2, 5-7.
+    """
+    n = int(p[0])
+    ts = p[1]
+    for a in range(3):
+        acc[a] = (x[3 + a] - s[a]) / ts if s[3] > 0.0 else 0.0
+        s[a] = x[3 + a]
+    s[3] = 1.0
+    kinematic_law(x, ref, p[2], p[3], p[4], p[5], acc, kin, kinematic_options(p, n))

@@ -27,9 +27,9 @@ from numba import njit
 from pydantic import BaseModel, ConfigDict, Field
 
 from marine_ftc.controllers.base import CompiledController
-from marine_ftc.controllers.common import ControlContext, error_limits, gmat, gpinv, header_size, pack_header
+from marine_ftc.controllers.common import ControlContext, gmat, gpinv, header_size, pack_header
 from marine_ftc.controllers.fault_aware import allocate_fault_aware, rls_update
-from marine_ftc.controllers.kinematic import KIN_SIZE, kinematic_law
+from marine_ftc.controllers.kinematic import KIN_SIZE, kinematic_step
 from marine_ftc.controllers.observer import levant_step, levant_step_implicit, tsmo_propagate
 from marine_ftc.controllers.projection import log_projection, log_projection_inverse
 from marine_ftc.controllers.rbf import grid_centers, mlp_rate, rbf_phi
@@ -332,18 +332,12 @@ def pefc_step(p, s, t, x, ref, cmd, diag):
 
     # 1. kinematic laws (Eqs. 5-7), accelerations by backward difference
     acc = np.zeros(3)
-    if not first:
-        for a in range(3):
-            acc[a] = (x[3 + a] - s[_S_PREV + a]) / ts
     kin = np.zeros(KIN_SIZE)
-    kinematic_law(x, ref, p[2], p[3], p[4], p[5], acc, kin, error_limits(p, n))
+    kinematic_step(p, s, x, ref, acc, kin)  # s[_S_PREV:_S_PREV + 4]: previous velocity, flag
     if first:
         for a in range(3):
             s[_S_YHAT + a] = x[3 + a]  # observer starts on the measurement
             s[_S_Z0 + a] = 0.0
-    for a in range(3):
-        s[_S_PREV + a] = x[3 + a]
-    s[_S_INIT] = 1.0
 
     # 2. observer sample: Delta = Y - Y_hat (Eq. 20) and its derivative (Lemma 1)
     delta = np.zeros(3)
