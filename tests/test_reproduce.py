@@ -40,7 +40,7 @@ def test_all_eight_figures_are_written_and_not_empty(study):
 
 
 def test_metrics_json_structure_and_ratios(study):
-    out, result = study
+    out, _ = study
     data = json.loads((out / "metrics.json").read_text())
     assert set(data["controllers"]) == {"pefc", "pfc", "aofc"}
     aofc = data["controllers"]["aofc"]

@@ -14,6 +14,8 @@ uses; ``reset(seed=...)`` reseeds the noise and the poor-contact draws.
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
@@ -26,7 +28,7 @@ from marine_ftc.simulate import advance, check_state
 class SalvageEnv(gym.Env):
     """One control sample per ``step``; see the module docstring."""
 
-    metadata = {"render_modes": []}
+    metadata: ClassVar[dict] = {"render_modes": []}
 
     def __init__(self, scenario="paper", w_psi: float = 1.0, w_thrust: float = 1e-3):
         sc = builtin_scenario(scenario) if isinstance(scenario, str) and not scenario.endswith(".toml") \

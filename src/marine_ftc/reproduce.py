@@ -241,6 +241,12 @@ def report_markdown(result: dict) -> str:
               "- The paper's damping, initial state, RBF centres, poor-contact redraw rate, AOFC "
               "gains and trigger constants are unpublished; ours are documented choices "
               "(docs/interpretation.md, docs/aofc.md).",
+              "- Absolute thrust cannot be compared, only ratios: the paper's PEFC total, 25,800 N s "
+              "over 200 s, is an average of 129 N for all four thrusters together, while with our "
+              "damping defaults (CyberShip II scaled) cruising at the reference's 1 m/s alone needs "
+              "186 N of surge force, i.e. at least 263 N of summed thrust through G; the paper's "
+              "unpublished damping must be several times lower (or its 'thrust output' is another "
+              "quantity).",
               "- The printed equations do not form a working controller; the PEFC here is the "
               "*repaired* variant (14 independent repairs); `--variant printed` runs the equations "
               "as printed.",
@@ -349,7 +355,7 @@ def make_figures(datasets: dict, bound, out: Path) -> None:
             axes[0, 0].plot(t, pe[f"diag_zeta_hat_{i + 1}"], lw=0.8, label=f"zeta_hat_{i + 1}")
         for a in range(3):
             axes[0, 1].plot(t, pe[f"diag_Theta_hat_{a + 1}"], lw=0.8, label=f"Theta_hat_{a + 1}")
-        for a, ax_ in enumerate("uvr"):
+        for ax_ in "uvr":
             axes[1, 0].plot(t, pe[f"diag_D_hat_{ax_}"], lw=0.6, label=f"D_hat_{ax_}")
         axes[1, 1].plot(t, pe["diag_H_hat"], lw=0.8, label="H_hat")
     titles = ("fault factors zeta_hat (Eq. 45)", "MLP bounds Theta_hat (Eq. 46)",

@@ -464,7 +464,7 @@ def _fill(container, model: BaseModel, comments: bool) -> None:
         if comments and info.description:
             item.comment(info.description)
         container.add(name, item)
-    for name, info, v in tables:
+    for name, _info, v in tables:
         if isinstance(v, list):
             if not v:
                 if comments:

@@ -30,16 +30,6 @@ from numba import njit
 
 
 @njit(cache=True)
-def sigpow(x: float, a: float) -> float:
-    """|x|^a sign(x)."""
-    if x > 0.0:
-        return x**a
-    if x < 0.0:
-        return -((-x) ** a)
-    return 0.0
-
-
-@njit(cache=True)
 def levant_step(z: np.ndarray, f: float, h: float, L: float, lam1: float, lam0: float) -> None:
     """One explicit-Euler step of Levant's first-order differentiator; z = [z0, z1]."""
     e = z[0] - f
@@ -71,14 +61,6 @@ def levant_step_implicit(z: np.ndarray, f: float, h: float, L: float, lam1: floa
         s_new = sgn * r * r
     z[1] = z[1] - h * lam0 * L * sgn
     z[0] = f + s_new
-
-
-@njit(cache=True)
-def tsmo_rates(S_i: float, w_i: float, b_i: float, eps_i: float, gam_i: float, eta: float,
-               H: float) -> float:
-    """dD_hat_i/dt of Eq. 23."""
-    sS = 1.0 if S_i > 0.0 else (-1.0 if S_i < 0.0 else 0.0)
-    return sigpow(w_i, 2.0 - eta) / (eta * b_i) + eps_i * S_i + (gam_i + H) * sS
 
 
 @njit(cache=True)
