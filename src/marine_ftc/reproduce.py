@@ -226,9 +226,12 @@ def report_markdown(result: dict) -> str:
                        f"{pe['rms_heading_error_steady']:.4f} vs {ao['rms_heading_error_steady']:.4f} rad",
                        better))
         t3 = pe["thrust_command"][2] / ao["thrust_command"][2] if ao["thrust_command"][2] else None
-        claims.append(("PEFC reduces the load of the faulty (stuck) thruster 3 (paper: 784 vs 3286 N s)",
-                       f"ours: {_fmt(pe['thrust_command'][2])} vs {_fmt(ao['thrust_command'][2])} N s",
-                       t3 is not None and t3 < 1.0))
+        paper_t3 = PAPER_TABLE2["pefc"]["per_thruster"][2] / PAPER_TABLE2["aofc"]["per_thruster"][2]
+        claims.append((f"PEFC cuts the stuck thruster 3's command to {paper_t3:.0%} of AOFC's "
+                       "(784 vs 3286 N s)",
+                       f"ours: {_fmt(pe['thrust_command'][2])} vs {_fmt(ao['thrust_command'][2])} N s "
+                       f"({_fmt(t3 * 100 if t3 is not None else None, 0)}%)",
+                       t3 is not None and t3 <= paper_t3))
     if "pfc" in c and "pefc" in c:
         r = c["pefc"]["rms_position_error_steady"] / max(c["pfc"]["rms_position_error_steady"], 1e-12)
         claims.append(("event triggering barely changes tracking (PEFC vs PFC)",
