@@ -31,7 +31,6 @@ import json
 import math
 import re
 import time
-import tomllib
 from pathlib import Path
 from typing import Any, Literal
 
@@ -449,12 +448,9 @@ def load_campaign(path: str | Path, runs: int | None = None) -> Campaign:
     p = Path(path)
     if not p.is_file():
         raise ConfigError(str(path), "no such campaign file")
-    try:
-        data = tomllib.loads(p.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(str(p), f"not valid TOML: {exc}") from None
-    except UnicodeDecodeError:
-        raise ConfigError(str(p), "not a text file") from None
+    from marine_ftc.scenario import read_toml
+
+    data = read_toml(p)
     if runs is not None:
         if runs < 1:
             raise ConfigError("--runs", f"must be >= 1, got {runs}")

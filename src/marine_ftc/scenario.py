@@ -262,6 +262,16 @@ def validate_scenario(data: dict) -> Scenario:
     return check_semantics(sc)
 
 
+def read_toml(path: Path) -> dict:
+    """Parse a TOML file; a syntax or encoding problem is a :class:`ConfigError` naming it."""
+    try:
+        return tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(str(path), f"not valid TOML: {exc}") from None
+    except UnicodeDecodeError:
+        raise ConfigError(str(path), "not a text file") from None
+
+
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a TOML scenario file, or a built-in name."""
     p = Path(path)
@@ -270,13 +280,7 @@ def load_scenario(path: str | Path) -> Scenario:
             return builtin_scenario(str(path))
         raise ConfigError(str(path), "no such file and no built-in scenario of that name "
                           f"(built-ins: {', '.join(BUILTINS)})")
-    try:
-        data = tomllib.loads(p.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(str(p), f"not valid TOML: {exc}") from None
-    except UnicodeDecodeError:
-        raise ConfigError(str(p), "not a text file") from None
-    return validate_scenario(data)
+    return validate_scenario(read_toml(p))
 
 
 # ----------------------------------------------------------------------------- built-ins

@@ -49,6 +49,26 @@ def _sat(e: float, lim: float):
 
 
 @njit(cache=True)
+def _fill(out, x, e1, e2, e3, u_d, v_d, r_d, du_d, dv_d, dr_d, up1, up2):
+    """Write the layout of ``out``: e, Y_d, dY_d/dt, u_p (third entry e3), Y_e = Y - Y_d."""
+    out[0] = e1
+    out[1] = e2
+    out[2] = e3
+    out[3] = u_d
+    out[4] = v_d
+    out[5] = r_d
+    out[6] = du_d
+    out[7] = dv_d
+    out[8] = dr_d
+    out[9] = up1
+    out[10] = up2
+    out[11] = e3
+    out[12] = x[3] - u_d
+    out[13] = x[4] - v_d
+    out[14] = x[5] - r_d
+
+
+@njit(cache=True)
 def _rotation_law(x, ref, k1, k3, k5, s1, g1, s2, g2, s3, g3, e1, e2, e3, out):
     """Y_d = R(psi)^T (dp_d/dt - K e): non-singular for every heading; u_p = R^T e."""
     psi, u, v, r = x[2], x[3], x[4], x[5]
@@ -60,24 +80,9 @@ def _rotation_law(x, ref, k1, k3, k5, s1, g1, s2, g2, s3, g3, e1, e2, e3, out):
     de2 = u * s + v * c - ref[4]
     dw1 = ref[6] - k1 * g1 * de1
     dw2 = ref[7] - k3 * g2 * de2
-    u_d = c * w1 + s * w2
-    v_d = -s * w1 + c * w2
-    r_d = ref[5] - k5 * s3
-    out[0] = e1
-    out[1] = e2
-    out[2] = e3
-    out[3] = u_d
-    out[4] = v_d
-    out[5] = r_d
-    out[6] = r * (-s * w1 + c * w2) + c * dw1 + s * dw2
-    out[7] = r * (-c * w1 - s * w2) - s * dw1 + c * dw2
-    out[8] = ref[8] - k5 * g3 * (r - ref[5])
-    out[9] = c * e1 + s * e2
-    out[10] = -s * e1 + c * e2
-    out[11] = e3
-    out[12] = u - u_d
-    out[13] = v - v_d
-    out[14] = r - r_d
+    _fill(out, x, e1, e2, e3, c * w1 + s * w2, -s * w1 + c * w2, ref[5] - k5 * s3,
+          r * (-s * w1 + c * w2) + c * dw1 + s * dw2, r * (-c * w1 - s * w2) - s * dw1 + c * dw2,
+          ref[8] - k5 * g3 * (r - ref[5]), c * e1 + s * e2, -s * e1 + c * e2)
 
 
 @njit(cache=True)
@@ -120,21 +125,8 @@ def kinematic_law(
     dn1 = acc[1] * s + v * c_true * r + ref[6] - k1 * g1 * de1
     dn2 = ref[7] - acc[0] * s - u * c_true * r - k3 * g2 * de2
     dinv = 0.0 if guarded else s * r / (c * c)  # d(1/cos psi)/dt
-    out[0] = e1
-    out[1] = e2
-    out[2] = e3
-    out[3] = u_d
-    out[4] = v_d
-    out[5] = r_d
-    out[6] = dn1 / c + n1 * dinv
-    out[7] = dn2 / c + n2 * dinv
-    out[8] = ref[8] - k5 * g3 * de3
-    out[9] = e1 * c_true
-    out[10] = e2 * c_true
-    out[11] = e3
-    out[12] = u - u_d
-    out[13] = v - v_d
-    out[14] = r - r_d
+    _fill(out, x, e1, e2, e3, u_d, v_d, r_d, dn1 / c + n1 * dinv, dn2 / c + n2 * dinv,
+          ref[8] - k5 * g3 * de3, e1 * c_true, e2 * c_true)
 
 
 @njit(cache=True)
