@@ -31,12 +31,20 @@ def main() -> None:
         acc = []
         for seed in range(args.seeds):
             sc = base.model_copy(update={"simulation": base.simulation.model_copy(update={"seed": seed})})
-            m = simulate(sc, controller=name).metrics
+            res = simulate(sc, controller=name)
+            m = res.metrics
             sat_pt = np.array(m["saturated_share_per_thruster_steady"], dtype=float)
+            ds = res.dataset
+            raw = ds["command_raw"].values[ds["time"].values >= sc.simulation.transient]
+            lim = np.asarray(ds.attrs["theta_max"], float)
+            at_limit = np.sign(raw) * (np.abs(raw) >= lim * (1 - 1e-9))
+            # bang-bang: a thruster jumping from one limit to the other between two samples
+            reversals = float(((at_limit[1:] * at_limit[:-1]) < 0).any(axis=1).mean())
             acc.append(dict(
                 diverged=m["diverged"], rms_pos=m["rms_position_error_steady"],
                 rms_head=m["rms_heading_error_steady"], sat=m["saturated_share_steady"],
-                sat_max_pt=float(np.max(sat_pt)), upd=m["update_frequency"],
+                sat_max_pt=float(np.max(sat_pt)), sat_pt=sat_pt, reversals=reversals,
+                upd=m["update_frequency"],
                 thr_app=m["thrust_applied_total"], thr_cmd=m["thrust_command_total"]))
         rows[name] = acc
     wall = time.perf_counter() - t0
@@ -45,11 +53,16 @@ def main() -> None:
            "sat any mean/max", "upd mean", "thrust applied", "thrust command")
     print(" | ".join(hdr))
     for name, acc in rows.items():
-        a = {k: np.array([r[k] for r in acc], dtype=float) for k in acc[0]}
+        a = {k: np.array([r[k] for r in acc], dtype=float) for k in acc[0] if k != "sat_pt"}
         print(f"{name} | {int(a['diverged'].sum())} | {a['rms_pos'].mean():.4f}/{a['rms_pos'].max():.4f} | "
               f"{a['rms_head'].mean():.4f}/{a['rms_head'].max():.4f} | "
               f"{a['sat'].mean():.3f}/{a['sat'].max():.3f} | {a['upd'].mean():.3f} | "
               f"{a['thr_app'].mean():.0f} | {a['thr_cmd'].mean():.0f}")
+    for name, acc in rows.items():
+        pt = np.mean([r["sat_pt"] for r in acc], axis=0)
+        rev = np.mean([r["reversals"] for r in acc])
+        print(f"{name}: steady saturated share per thruster {np.round(pt, 3).tolist()}, "
+              f"limit-to-limit reversals per sample {rev:.4f}")
     if "pefc" in rows and "pfc" in rows:
         pe = {k: np.mean([r[k] for r in rows["pefc"]]) for k in ("upd", "rms_pos", "rms_head")}
         pf = {k: np.mean([r[k] for r in rows["pfc"]]) for k in ("upd", "rms_pos", "rms_head")}
