@@ -79,7 +79,7 @@ class TriggerConfig(BaseModel):
     model_config = _cfg
     enabled: bool = Field(default=True, description="false: PFC (update at every sample)")
     d: float = Field(default=0.3, ge=0, description="relative threshold")
-    m: float = Field(default=5.0, ge=0, description="absolute threshold, virtual-input units")
+    m: float = Field(default=0.5, ge=0, description="absolute threshold, virtual-input units")
     mode: Literal["per_thruster", "vector"] = "per_thruster"
     relative_to: Literal["law", "held"] = Field(default="law", description="|ref| = |L| or |theta_held|")
 
@@ -505,7 +505,7 @@ def pefc_fa_defaults() -> PEFCConfig:
     (the allocation carries the faults) and a quarter of the paper's delta (docs/pefc_fa.md)."""
     return PEFCConfig(
         delta=(3000.0, 2500.0, 4000.0),
-        trigger=TriggerConfig(d=0.5, m=3.0),
+        trigger=TriggerConfig(d=0.5, m=1.0),
         fault_compensation=False,
         fault_aware=FaultAwareConfig(identification=True, allocation=True, dead_latch=True,
                                      observer_uses_identified=True))
