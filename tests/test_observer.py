@@ -19,7 +19,8 @@ from marine_ftc.controllers.observer import levant_step, levant_step_implicit, t
 from marine_ftc.controllers.pefc import ObserverConfig
 
 OBS = ObserverConfig()  # the shipped observer table and differentiator gains
-L_D, LAM1, LAM0 = OBS.differentiator_L, OBS.differentiator_lambda1, OBS.differentiator_lambda0
+# the test signal sin t + 0.5 sin 1.3 t has |f''| <= 1.85: L = 5 bounds it (Levant's condition)
+L_D, LAM1, LAM0 = 5.0, OBS.differentiator_lambda1, OBS.differentiator_lambda0
 TS = 0.01  # controller sample time of every scenario (s)
 
 

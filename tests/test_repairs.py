@@ -54,10 +54,20 @@ def test_every_repair_switch_has_a_test():
 
 # ------------------------------------------------------------------ helpers
 
-def scenario_dict(name: str, duration: float, off: str | None = None) -> dict:
+#: A slow Levant bound (m/s^3, the default before the measurements of docs/interpretation.md):
+#: below the |d2 Delta/dt2| the flickering thruster produces, so the differentiator rate-limits
+#: and the observer is pushed to its limits. R10, R13 and R14 guard against what then happens;
+#: with the default bound (100) those failures do not show on the paper scenario.
+SLOW_L = 5.0
+
+
+def scenario_dict(name: str, duration: float, off: str | None = None,
+                  differentiator_L: float | None = None) -> dict:
     d = builtin_scenario(name).model_dump(mode="json")
     d["simulation"]["duration"] = duration
     d["simulation"]["transient"] = min(10.0, duration / 2)
+    if differentiator_L is not None:
+        d["controller"]["pefc"]["observer"]["differentiator_L"] = differentiator_L
     d["faults"] = [f for f in d["faults"] if f["start"] < duration]
     if off is not None:
         assert off in d["controller"]["pefc"]["repairs"]
@@ -66,13 +76,16 @@ def scenario_dict(name: str, duration: float, off: str | None = None) -> dict:
 
 
 @cache
-def run(name: str, duration: float, off: str | None = None, controller: str = "pefc"):
-    return simulate(validate_scenario(scenario_dict(name, duration, off)), controller=controller)
+def run(name: str, duration: float, off: str | None = None, controller: str = "pefc",
+        differentiator_L: float | None = None):
+    d = scenario_dict(name, duration, off, differentiator_L)
+    return simulate(validate_scenario(d), controller=controller)
 
 
-def pair(name, duration, switch, controller="pefc"):
+def pair(name, duration, switch, controller="pefc", differentiator_L=None):
     """(repaired, repaired with ``switch`` off) results."""
-    return run(name, duration, None, controller), run(name, duration, switch, controller)
+    return (run(name, duration, None, controller, differentiator_L),
+            run(name, duration, switch, controller, differentiator_L))
 
 
 def window(ds, t0=10.0, t1=np.inf):
@@ -333,8 +346,9 @@ def test_R9_single_step_observer_chatters_in_closed_loop():
 def test_R10_d_hat_winds_up_without_clamp():
     """R10: under the paper's faults the observer loop integrates in a direction the faulty
     thrusters cannot produce: D_hat grows to ~1e3 within 30 s, the thrusters sit at their limits
-    and tracking degrades; over the full 200 s run it diverges (D_hat non-finite at ~177 s)."""
-    on, off = pair("paper", 30.0, "observer_antiwindup")
+    and tracking degrades; over the full 200 s run it diverges (D_hat non-finite at ~177 s).
+    Shown with the slow differentiator bound (SLOW_L)."""
+    on, off = pair("paper", 30.0, "observer_antiwindup", differentiator_L=SLOW_L)
     m = window(on.dataset)
     assert np.all(np.abs(d_hat(on.dataset)) <= D_LIMIT + 1e-12)
     assert np.abs(d_hat(off.dataset)).max() > 100.0 * D_LIMIT.max()
@@ -369,8 +383,8 @@ def test_R12_linearised_inverse_drifts_off_under_faults():
 
 def test_R13_h_hat_grows_without_bound():
     """R13: Eq. 24 only ever grows H_hat (the switching gain): it rises steadily, without
-    limit; repaired it stays below its cap."""
-    on, off = pair("paper", 30.0, "observer_h_bound")
+    limit; repaired it stays below its cap. Shown with the slow differentiator bound (SLOW_L)."""
+    on, off = pair("paper", 30.0, "observer_h_bound", differentiator_L=SLOW_L)
     t = on.dataset["time"].values
     H_on, H_off = diag(on.dataset, "H_hat"), diag(off.dataset, "H_hat")
     assert np.all(H_on <= OBS.h_max)
@@ -384,8 +398,9 @@ def test_R13_h_hat_grows_without_bound():
 
 def test_R14_unfiltered_compensation_limit_cycle():
     """R14: with the poor-contact thruster the lumped D is a white sequence; cancelling it raw,
-    one sample late, closes a loop that oscillates at the thrust limits after T3 sticks."""
-    on, off = pair("paper", 100.0, "compensation_filter")
+    one sample late, closes a loop that oscillates at the thrust limits after T3 sticks.
+    Shown with the slow differentiator bound (SLOW_L)."""
+    on, off = pair("paper", 100.0, "compensation_filter", differentiator_L=SLOW_L)
     m = window(on.dataset, 60.0, 100.0)
     s_on, s_off = sat_share(on.dataset, m), sat_share(off.dataset, m)
     assert s_off > 0.5 and s_on < 0.25, (s_on, s_off)  # measured 0.70 vs 0.06

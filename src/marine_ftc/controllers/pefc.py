@@ -52,7 +52,7 @@ class ObserverConfig(BaseModel):
     eta: float = Field(default=1.36, gt=1.0, lt=2.0, description="exponent, 1 < eta < 2 (Eq. 22)")
     zeta: float = Field(default=0.1, gt=0, description="H_hat adaptation rate (table's zeta), Eq. 24")
     substeps: int = Field(default=10, ge=1, le=1000, description="observer sub-steps per sample (repair)")
-    differentiator_L: float = Field(default=5.0, gt=0, description="Levant: bound on |d2 Delta/dt2|")
+    differentiator_L: float = Field(default=100.0, gt=0, description="Levant: bound on |d2 Delta/dt2|, m/s^3")
     differentiator_lambda1: float = Field(default=1.5, gt=0, description="Levant sqrt gain factor")
     differentiator_lambda0: float = Field(default=1.1, gt=0, description="Levant sign gain factor")
     differentiator_discretization: Literal["implicit", "explicit"] = Field(
