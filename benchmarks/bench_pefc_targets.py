@@ -23,8 +23,14 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=20)
     ap.add_argument("--scenario", default="paper")
     ap.add_argument("--controllers", default="pefc,pfc")
+    ap.add_argument("--differentiator-L", type=float, default=None,
+                    help="override [controller.pefc.observer] differentiator_L")
     args = ap.parse_args()
     base = builtin_scenario(args.scenario)
+    if args.differentiator_L is not None:
+        obs = base.controller.pefc.observer.model_copy(update={"differentiator_L": args.differentiator_L})
+        pefc = base.controller.pefc.model_copy(update={"observer": obs})
+        base = base.model_copy(update={"controller": base.controller.model_copy(update={"pefc": pefc})})
     rows = {}
     t0 = time.perf_counter()
     for name in args.controllers.split(","):
