@@ -26,7 +26,7 @@ from marine_ftc.controllers.dispatch import controller_step
 from marine_ftc.errors import DivergenceError
 from marine_ftc.faults import apply_faults, fault_state
 from marine_ftc.reference import REF_NAMES
-from marine_ftc.thrusters import generalized_force
+from marine_ftc.thrusters import generalized_force, saturate
 from marine_ftc.vehicle import STATE_NAMES, STATE_UNITS, plant_derivative
 
 #: divergence codes returned by the kernels: 1..6 state components, 7 command, 8+ diagnostics
@@ -46,10 +46,8 @@ def advance(x, cmd, k0, n_sub, dt, plant, G, theta_max, f_ints, f_reals, f_draws
     """
     n = cmd.shape[0]
     sat = np.empty(n)
+    saturate(cmd, theta_max, sat)
     for i in range(n):
-        c = cmd[i]
-        lim = theta_max[i]
-        sat[i] = lim if c > lim else (-lim if c < -lim else c)
         acc_abs[i] = 0.0
         acc_sq[i] = 0.0
     tau = np.empty(3)

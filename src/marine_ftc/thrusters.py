@@ -1,4 +1,4 @@
-"""Thruster configuration (paper Eq. 12), saturation and allocation.
+"""Thruster configuration (paper Eq. 12) and saturation.
 
 ``tau = G U`` with ``tau = [tau_u, tau_v, tau_r]`` (the paper's "tau_v, tau_v" is a typo) and
 ``U`` the applied thrust of each thruster (N).  Any number of thrusters works: ``G`` is 3 x n.
@@ -46,13 +46,6 @@ def generalized_force(G: np.ndarray, U: np.ndarray, out: np.ndarray) -> None:
         for i in range(U.shape[0]):
             acc += G[a, i] * U[i]
         out[a] = acc
-
-
-@njit(cache=True)
-def allocate(Gpinv: np.ndarray, tau: np.ndarray, out: np.ndarray) -> None:
-    """Pseudo-inverse allocation U = G^+ tau (minimum 2-norm thrust for the demanded force)."""
-    for i in range(Gpinv.shape[0]):
-        out[i] = Gpinv[i, 0] * tau[0] + Gpinv[i, 1] * tau[1] + Gpinv[i, 2] * tau[2]
 
 
 def pseudo_inverse(G: np.ndarray) -> np.ndarray:

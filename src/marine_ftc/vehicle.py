@@ -57,11 +57,6 @@ def pack_plant(m11, m22, m33, X_u, X_uu, Y_v, Y_vv, N_r, N_rr) -> np.ndarray:
     return np.array([m11, m22, m33, X_u, X_uu, Y_v, Y_vv, N_r, N_rr], dtype=np.float64)
 
 
-def mass_matrix(plant: np.ndarray) -> np.ndarray:
-    """M = diag(m11, m22, m33) of Eq. 14."""
-    return np.diag(plant[:3]).astype(np.float64)
-
-
 def hydrodynamic_forces_vec(u, v, r, plant: np.ndarray) -> np.ndarray:
     """Vectorised f(x) for arrays of velocities; returns shape (..., 3). For analysis code."""
     u, v, r = np.asarray(u, float), np.asarray(v, float), np.asarray(r, float)
