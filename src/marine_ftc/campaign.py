@@ -396,10 +396,7 @@ def _campaign_lines(exc: ValidationError) -> list[str]:
 
 
 def _config_error(lines: list[str]) -> ConfigError:
-    field, _, problem = lines[0].partition(": ")
-    err = ConfigError(field, problem)
-    err.lines = lines
-    return err
+    return ConfigError.from_lines(lines)
 
 
 def validate_campaign(data: dict, root: Path | None = None) -> Campaign:
@@ -437,7 +434,7 @@ def resolve_base(base, root: Path | None = None) -> dict:
             f"base.{ln}"
             if isinstance(base, dict)
             else (f"base: {ln}" if ln.startswith(str(base)) else f"base ({base}): {ln}")
-            for ln in (getattr(exc, "lines", None) or [str(exc)])
+            for ln in exc.lines
         ]
         raise _config_error(lines) from None
     return sc.model_dump(mode="json")
@@ -683,7 +680,7 @@ class CampaignPlan:
             except ConfigError as exc:
                 lines = [
                     f"{where} makes an invalid scenario: {ln}"
-                    for ln in (getattr(exc, "lines", None) or [str(exc)])
+                    for ln in exc.lines
                 ]
                 src = _source_of(exc.field, labels)
                 raise _config_error([f"{src}: {ln}" for ln in lines] if src else lines) from None

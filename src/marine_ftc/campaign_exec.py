@@ -34,18 +34,12 @@ from pathlib import Path
 import pandas as pd
 
 from marine_ftc.campaign import Campaign, CampaignPlan, campaign_spec, check_controllers, run_pairs
-from marine_ftc.errors import ConfigError, MarineFTCError
+from marine_ftc.errors import CampaignError, ConfigError
 
 KEY = ["run", "controller"]
 #: columns that vary from one execution to the next (excluded when comparing tables)
 TIMING_COLUMNS = ("wall_time_s", "worker_time_s", "worker_cpu_s")
 MAX_CHUNK = 16
-
-
-class CampaignError(MarineFTCError):
-    """Runs could not be executed (workers lost for good, cluster unreachable)."""
-
-    exit_code = 1
 
 
 # ----------------------------------------------------------------------------- storage

@@ -23,7 +23,7 @@ app.add_typer(campaign_app, name="campaign")
 
 
 def _fail(exc: MarineFTCError) -> None:
-    lines = getattr(exc, "lines", None) or [str(exc)]
+    lines = exc.lines
     for line in lines:
         typer.echo(f"error: {line}", err=True)
     raise typer.Exit(exc.exit_code)

@@ -38,7 +38,7 @@ campaign_app = typer.Typer(
 
 
 def _fail(exc: MarineFTCError) -> None:
-    for line in getattr(exc, "lines", None) or [str(exc)]:
+    for line in exc.lines:
         typer.echo(f"error: {line}", err=True)
     raise typer.Exit(exc.exit_code)
 

@@ -253,12 +253,7 @@ def validate_scenario(data: dict) -> Scenario:
     try:
         sc = Scenario.model_validate(data)
     except ValidationError as exc:
-        lines = _pydantic_lines(exc)
-        first = lines[0]
-        field, _, problem = first.partition(": ")
-        err = ConfigError(field, problem)
-        err.lines = lines
-        raise err from None
+        raise ConfigError.from_lines(_pydantic_lines(exc)) from None
     return check_semantics(sc)
 
 
