@@ -6,8 +6,10 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
+from marine_ftc.config import check_scenario
 from marine_ftc.controllers import REGISTRY, build_controller, check_controller, controller_names
 from marine_ftc.controllers.aofc import DIAGNOSTICS, KIND, AOFCConfig, AOFCController
+from marine_ftc.errors import ConfigError
 from marine_ftc.scenario import builtin_scenario, control_context
 from marine_ftc.simulate import simulate
 
@@ -53,10 +55,14 @@ def test_configuration_is_validated():
         AOFCConfig().model_copy().__setattr__("rho0", 1.0)  # frozen
     for name, info in AOFCConfig.model_fields.items():
         assert info.description, f"{name} has no description"
-    # gamma sigma Ts >= 1 would make the Euler leakage overshoot: refused at build time
-    ctx = control_context(builtin_scenario("paper"))
-    with pytest.raises(ValueError, match="overshoot"):
-        AOFCController(AOFCConfig(adaptation_rate=(1e4,) * 4, leakage=(0.02,) * 4), ctx)
+    # gamma sigma Ts >= 1 would make the Euler leakage overshoot: refused by check and build
+    sc = builtin_scenario("paper")
+    bad = sc.controller.model_copy(update={"aofc": AOFCConfig(adaptation_rate=(1e4,) * 4, leakage=(0.02,) * 4)})
+    with pytest.raises(ConfigError, match="overshoot") as info:
+        build_controller("aofc", bad, control_context(sc))
+    assert info.value.field == "controller.aofc.adaptation_rate[0]"
+    with pytest.raises(ConfigError, match="overshoot"):
+        check_scenario(sc.model_copy(update={"controller": bad}), "aofc")
 
 
 def test_tracks_the_trapezoid_without_faults(fault_free):
@@ -92,7 +98,7 @@ def test_paper_scenario_keeps_the_heading(paper):
 
 def test_reset_makes_runs_reproducible():
     sc = builtin_scenario("paper-fault-free")
-    sc = sc.model_copy(update={"simulation": sc.simulation.model_copy(update={"duration": 5.0})})
+    sc = sc.model_copy(update={"simulation": sc.simulation.model_copy(update={"duration": 5.0, "transient": 1.0})})
     a = simulate(sc, "aofc").dataset["command"].values
     b = simulate(sc, "aofc").dataset["command"].values
     np.testing.assert_array_equal(a, b)

@@ -13,6 +13,7 @@ from support import ConstantController, FunctionController, make_scenario
 from typer.testing import CliRunner
 
 from marine_ftc.cli import app
+from marine_ftc.config.controllers import ControllerEntry
 from marine_ftc.controllers import REGISTRY
 from marine_ftc.errors import DivergenceError
 from marine_ftc.faults import LossOfEffectiveness, PoorContact, Stuck
@@ -180,7 +181,7 @@ def test_cli_run_whose_controller_emits_nan_exits_3_and_writes_results(tmp_path,
     monkeypatch.setitem(
         REGISTRY,
         "nan-test",
-        ("baseline", lambda cfg, ctx, variant: nan_after(0.5), "test controller"),
+        ControllerEntry("baseline", lambda cfg, ctx, variant: nan_after(0.5), "test controller"),
     )
     path = tmp_path / "calm.toml"
     sc = make_scenario(duration=2.0)

@@ -1,8 +1,8 @@
 """marine-ftc: fault-tolerant control of over-actuated underwater vehicles.
 
-The public API, in the order data flows (see ``docs/`` and ``../shared/DESIGN.md``):
+The public API, in the order data flows (see ``docs/architecture.md``):
 
-- :mod:`marine_ftc.scenario` -- validated scenario files (TOML) and the built-in scenarios;
+- :mod:`marine_ftc.config` -- validated scenario files (TOML), their checks and the built-ins;
 - :mod:`marine_ftc.vehicle`, :mod:`marine_ftc.thrusters`, :mod:`marine_ftc.faults`,
   :mod:`marine_ftc.disturbance`, :mod:`marine_ftc.reference` -- the plant and its inputs;
 - :mod:`marine_ftc.controllers` -- baseline, PEFC/PFC and AOFC controllers;
@@ -24,7 +24,7 @@ def __getattr__(name: str):  # lazy: importing numba kernels is not free
 
         return getattr(_sim, name if name != "simulate" else "simulate")
     if name in ("Scenario", "load_scenario", "builtin_scenario"):
-        from marine_ftc import scenario as _sc
+        from marine_ftc import config as _config
 
-        return getattr(_sc, name)
+        return getattr(_config, name)
     raise AttributeError(name)

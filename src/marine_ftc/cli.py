@@ -38,7 +38,7 @@ def _console():
 @scenario_app.command("list")
 def scenario_list() -> None:
     """Name and describe the built-in scenarios."""
-    from marine_ftc.scenario import BUILTINS, builtin_scenario
+    from marine_ftc.config import BUILTINS, builtin_scenario
 
     for name in BUILTINS:
         typer.echo(f"{name:18s} {builtin_scenario(name).description}")
@@ -47,7 +47,7 @@ def scenario_list() -> None:
 @scenario_app.command("export")
 def scenario_export(name: str) -> None:
     """Print a built-in scenario as complete, commented, editable TOML."""
-    from marine_ftc.scenario import builtin_scenario, to_toml
+    from marine_ftc.config import builtin_scenario, to_toml
 
     try:
         typer.echo(to_toml(builtin_scenario(name)), nl=False)
@@ -58,7 +58,7 @@ def scenario_export(name: str) -> None:
 @app.command()
 def check(file: Path) -> None:
     """Validate a scenario file; print one line per problem and exit 2 if it is invalid."""
-    from marine_ftc.scenario import load_scenario
+    from marine_ftc.config import load_scenario
 
     try:
         sc = load_scenario(file)
@@ -130,7 +130,7 @@ def run(
     seed: Annotated[int | None, typer.Option(help="override simulation.seed")] = None,
 ) -> None:
     """Run a scenario: print the metrics, write DIR/run.nc, DIR/metrics.json, DIR/summary.png."""
-    from marine_ftc.scenario import load_scenario
+    from marine_ftc.config import load_scenario
 
     try:
         sc = load_scenario(scenario)
@@ -157,8 +157,7 @@ def _run_with_progress(sc, controller, variant):
 
     from rich.progress import Progress
 
-    from marine_ftc.scenario import compile_scenario
-    from marine_ftc.simulate import run_inputs
+    from marine_ftc.simulate import compile_scenario, run_inputs
 
     inp = compile_scenario(sc, controller=controller, variant=variant)
     result = {}

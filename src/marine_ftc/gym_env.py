@@ -20,9 +20,9 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from marine_ftc.config import builtin_scenario, load_scenario
 from marine_ftc.controllers.kinematic import wrap_angle
-from marine_ftc.scenario import builtin_scenario, compile_scenario, load_scenario
-from marine_ftc.simulate import advance, check_state
+from marine_ftc.simulate import advance, check_state, compile_scenario
 
 
 class SalvageEnv(gym.Env):

@@ -510,7 +510,7 @@ def lower_bound(scenario, *, method: str = "auto", payback_window: float = 1.0) 
     paid at the cheapest feasible sample within this time after it is needed (and before the
     next infeasible interval).
     """
-    from marine_ftc.scenario import compile_scenario
+    from marine_ftc.simulate import compile_scenario
 
     if payback_window < 0:
         raise ValueError("payback_window must be >= 0")

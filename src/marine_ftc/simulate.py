@@ -21,13 +21,23 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
+from marine_ftc import __version__
+from marine_ftc.config.checks import check_scenario
+from marine_ftc.config.references import REF_NAMES
+from marine_ftc.config.scenario import Scenario
+from marine_ftc.config.toml_io import to_toml
 from marine_ftc.controllers.base import CompiledController, check_controller
+from marine_ftc.controllers.common import ControlContext
 from marine_ftc.controllers.dispatch import controller_step
+from marine_ftc.controllers.registry import build_controller
+from marine_ftc.disturbance import compile_disturbance
 from marine_ftc.errors import DivergenceError
-from marine_ftc.faults import apply_faults, fault_state
-from marine_ftc.reference import REF_NAMES
+from marine_ftc.faults import apply_faults, compile_faults, fault_state
 from marine_ftc.thrusters import generalized_force, saturate
 from marine_ftc.vehicle import STATE_NAMES, STATE_UNITS, plant_derivative
+
+# seed-stream indices: one child stream per random source, so adding one changes no other
+_STREAM_DISTURBANCE, _STREAM_FAULTS = 0, 1
 
 #: divergence codes returned by the kernels: 1..6 state components, 7 command, 8+ diagnostics
 DIV_COMMAND = 7
@@ -215,6 +225,58 @@ class SimulationResult:
         self.dataset.to_netcdf(path, engine="netcdf4")
 
 
+def control_context(sc: Scenario) -> ControlContext:
+    """What a controller may know of the vehicle: the scenario's model, thrusters, gains."""
+    k = sc.controller.kinematic
+    return ControlContext(plant=sc.vehicle.plant(), G=np.asarray(sc.thrusters.G, float),
+                          theta_max=sc.thrusters.theta_max_array(),
+                          sample_time=sc.simulation.sample_time, k1=k.k1, k3=k.k3, k5=k.k5,
+                          cos_guard=k.cos_guard, error_limits=tuple(k.error_limits),
+                          rotation_law=k.law == "rotation")
+
+
+def compile_scenario(sc: Scenario, controller=None, variant: str | None = None,
+                     record_scenario: bool = True):
+    """Scenario -> :class:`~marine_ftc.simulate.SimulationInputs` (flat arrays, seeded draws).
+
+    ``record_scenario`` stores the scenario as TOML in the dataset's attributes (about 5 ms;
+    campaigns, which keep the varied parameters themselves, switch it off).
+    """
+    s = sc.simulation
+    n_sub = round(s.sample_time / s.dt)
+    n_ticks = round(s.duration / s.sample_time)
+    ts = n_sub * s.dt
+    G = np.ascontiguousarray(sc.thrusters.G, dtype=np.float64)
+    theta_max = sc.thrusters.theta_max_array()
+    streams = np.random.SeedSequence(s.seed).spawn(2)
+    faults = compile_faults(sc.faults, G.shape[1], s.dt, s.duration,
+                            np.random.default_rng(streams[_STREAM_FAULTS]))
+    dist = compile_disturbance(sc.disturbance, s.dt, s.duration,
+                               np.random.default_rng(streams[_STREAM_DISTURBANCE]))
+    ref_tab = np.ascontiguousarray(sc.reference.evaluate(np.arange(n_ticks) * ts))
+    name = variant_name = None
+    if controller is None or isinstance(controller, str):
+        name = controller or sc.controller.name
+        variant_name = variant if variant is not None else sc.controller.variant
+        check_scenario(sc, name, variant_name)
+        ctrl = build_controller(name, sc.controller, control_context(sc), variant_name)
+    else:
+        ctrl = controller
+    d = s.divergence
+    bounds = np.array([d.max_position, d.max_position, d.max_heading, d.max_speed, d.max_speed,
+                       d.max_yaw_rate])
+    meta = {"scenario_name": sc.name, "scenario_toml": to_toml(sc) if record_scenario else "",
+            "seed": s.seed,
+            "controller_variant": variant_name or "", "marine_ftc_version": __version__}
+    return SimulationInputs(
+        scenario=sc, controller=ctrl, dt=s.dt, n_sub=n_sub, n_ticks=n_ticks,
+        x0=sc.vehicle.initial_state.array(), ref_tab=ref_tab, plant=sc.vehicle.plant(), G=G,
+        theta_max=theta_max, faults=faults, dist=dist, bounds=bounds, transient=s.transient,
+        meta=meta)
+
+
+
+
 def _signal_name(code: int, diag_names) -> str:
     if 1 <= code <= 6:
         return STATE_NAMES[code - 1]
@@ -346,8 +408,6 @@ def simulate(scenario, controller=None, *, variant: str | None = None, raise_on_
     run raises :class:`DivergenceError` carrying the partial result.  ``record_scenario=False``
     leaves the scenario TOML out of the dataset's attributes (it costs ~5 ms a run).
     """
-    from marine_ftc.scenario import compile_scenario
-
     inp = compile_scenario(scenario, controller=controller, variant=variant,
                            record_scenario=record_scenario)
     res = run_inputs(inp, progress=progress)

@@ -9,20 +9,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-_A = 0.5 * np.sqrt(2.0)
-_B = 0.4 * np.sqrt(2.0)
+from marine_ftc.config.sections import PAPER_G, PAPER_THETA_MAX
 
-#: The salvage robot's configuration matrix, Eq. 12.
-PAPER_G = np.array(
-    [
-        [_A, _A, -_A, -_A],
-        [_A, -_A, _A, -_A],
-        [_B, -_B, -_B, _B],
-    ]
-)
-
-#: Per-thruster saturation of the paper, theta_max = 1000 N.
-PAPER_THETA_MAX = 1000.0
+__all__ = ["PAPER_G", "PAPER_THETA_MAX", "generalized_force", "pseudo_inverse", "saturate"]
 
 
 @njit(cache=True)

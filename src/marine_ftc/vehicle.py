@@ -17,8 +17,11 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-#: Order of the packed plant parameter array.
-PLANT_FIELDS = ("m11", "m22", "m33", "X_u", "X_uu", "Y_v", "Y_vv", "N_r", "N_rr")
+from marine_ftc.config.sections import PLANT_FIELDS
+
+__all__ = ["PLANT_FIELDS", "STATE_NAMES", "STATE_UNITS", "hydrodynamic_forces", "hydrodynamic_forces_vec",
+           "pack_plant", "plant_derivative"]
+
 STATE_NAMES = ("x", "y", "psi", "u", "v", "r")
 STATE_UNITS = ("m", "m", "rad", "m/s", "m/s", "rad/s")
 

@@ -1,7 +1,7 @@
 """AOFC: the paper's baseline, "traditional adaptive overdrive fault-tolerant control" (Hao 2020).
 
 A **reconstruction**, not Hao et al.'s published law (only the abstract of Hao, Zhang, Yue & Li,
-IJCAS 18(3), 2020 is available; see ``docs/aofc.md`` and ``research/paper_refs.md`` section 2).
+IJCAS 18(3), 2020 is available; see ``docs/aofc.md``).
 It keeps the structure that abstract describes -- a linear sliding surface, allocation through
 the configuration matrix (full-rank decomposition ``M^-1 G = B_v N`` with ``B_v = M^-1``,
 ``N = G``) and an adaptive unit-vector term whose gain learns the unknown bound of the lumped
@@ -34,8 +34,8 @@ import math
 
 import numpy as np
 from numba import njit
-from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from marine_ftc.config.controllers import AOFCConfig
 from marine_ftc.controllers.base import CompiledController
 from marine_ftc.controllers.common import (
     ControlContext,
@@ -71,64 +71,12 @@ _P_MODEL = 13
 _P_SIZE = 14
 
 
-class AOFCConfig(BaseModel):
-    """Gains of the AOFC reconstruction (adaptive unit-vector sliding-mode FTC after Hao et al.
-    2020). Defaults are the tuned values of ``docs/aofc.md``."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
-    surface_gain: tuple[float, float, float] = Field(
-        default=(2.0, 2.0, 40.0),
-        description="K = diag(k_s), 1/s (surge, sway, yaw): rate at which the nominal force "
-        "drives the sliding variable s = Y - Y_d to zero")
-    rho0: float = Field(
-        default=0.5, gt=0,
-        description="rho0, dimensionless: assumed lower bound of lambda_min(G zeta G^T) over "
-        "the admissible fault patterns (the unit-vector term is divided by it)")
-    boundary_layer: float = Field(
-        default=0.1, gt=0,
-        description="eps, m/s (|s| mixes m/s and rad/s): boundary layer of the unit vector "
-        "s / (|s| + eps); smaller is closer to the discontinuous law and chatters sooner")
-    adaptation_rate: tuple[float, float, float, float] = Field(
-        default=(10.0, 10.0, 10.0, 10.0),
-        description="gamma_j, N/m (N per (m/s) per s): learning rates of k_hat_j for the "
-        "dimensionless regressor phi = [1, |Y|, |Y|^2, |sat(G^+ tau_n)|/|theta_max|]")
-    leakage: tuple[float, float, float, float] = Field(
-        default=(0.001, 0.001, 0.001, 0.001),
-        description="sigma_j, (m/s)/N: sigma-modification leakage; k_hat_j settles near "
-        "|s| phi_j / sigma_j, so it also caps the adapted gains")
-    initial_gain: tuple[float, float, float, float] = Field(
-        default=(0.0, 0.0, 0.0, 0.0),
-        description="k_hat_j(0), N (all four gains are in N: phi is dimensionless)")
-    model_compensation: bool = Field(
-        default=True,
-        description="add the nominal hydrodynamic forces f_hat(Y) to tau_n (Hao's design is "
-        "model-based: the ship model is known); off, f(x) joins the lumped uncertainty")
-
-    @model_validator(mode="after")
-    def _signs(self):
-        for name in ("surface_gain", "adaptation_rate"):
-            for j, g in enumerate(getattr(self, name)):
-                if g <= 0:
-                    raise ValueError(f"{name}[{j}] must be > 0")
-        for name in ("leakage", "initial_gain"):
-            for j, g in enumerate(getattr(self, name)):
-                if g < 0:
-                    raise ValueError(f"{name}[{j}] must be >= 0")
-        return self
-
-
 class AOFCController(CompiledController):
     """The AOFC reconstruction as a compiled controller (kernel :func:`aofc_step`)."""
 
     kind = KIND
 
     def __init__(self, cfg: AOFCConfig, ctx: ControlContext):
-        ts = ctx.sample_time
-        for j, (g, sg) in enumerate(zip(cfg.adaptation_rate, cfg.leakage, strict=True)):
-            if g * sg * ts >= 1.0:
-                raise ValueError(f"adaptation_rate[{j}] * leakage[{j}] * sample_time = "
-                                 f"{g * sg * ts:.3g} >= 1: the Euler-discretised leakage "
-                                 "would overshoot")
         p = np.concatenate([
             pack_header(ctx),
             np.asarray(cfg.surface_gain, float),
@@ -212,14 +160,6 @@ def aofc_step(p, s, t, x, ref, cmd, diag):
         diag[6 + a] = tau[a]
 
 
-def _build(cfg: AOFCConfig, ctx: ControlContext, variant: str | None) -> AOFCController:
-    if variant not in (None, "default"):
-        raise ValueError(f"controller 'aofc' has no variant '{variant}'")
+def build(cfg: AOFCConfig, ctx: ControlContext, variant: str | None = None) -> AOFCController:
+    """AOFC from ``[controller.aofc]`` (one variant; checked by the config layer)."""
     return AOFCController(cfg, ctx)
-
-
-from marine_ftc.controllers import register  # noqa: E402  (registry lives in the package)
-
-register("aofc", "aofc", _build,
-         "AOFC reconstruction (Hao 2020): sliding surface + G^+ allocation + sigma-modified "
-         "adaptive unit-vector term; every sample")

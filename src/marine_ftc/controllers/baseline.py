@@ -17,8 +17,8 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
-from pydantic import BaseModel, ConfigDict, Field
 
+from marine_ftc.config.controllers import BaselineConfig
 from marine_ftc.controllers.base import CompiledController
 from marine_ftc.controllers.common import ControlContext, gpinv, header_size, pack_header
 from marine_ftc.controllers.kinematic import KIN_SIZE, kinematic_step
@@ -28,30 +28,10 @@ KIND = 0
 DIAGNOSTICS = ("tau_u", "tau_v", "tau_r", "u_d", "v_d", "r_d")
 
 
-class BaselineConfig(BaseModel):
-    """Gains of the baseline controller."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
-    velocity_gain: tuple[float, float, float] = Field(
-        default=(2.0, 2.0, 4.0), description="K_v, 1/s, per axis (surge, sway, yaw)")
-    integral_gain: tuple[float, float, float] = Field(
-        default=(0.5, 0.5, 1.0), description="K_i, 1/s^2, per axis; 0 disables")
-    integral_limit: float = Field(default=2.0, gt=0, description="clamp on |int Y_e dt|, m")
-    freeze_when_saturated: bool = Field(
-        default=True, description="anti-windup: hold the integral while a thruster saturates")
-    model_compensation: bool = Field(
-        default=True, description="add the nominal hydrodynamic forces f(x)")
-
-
 class BaselineController(CompiledController):
     kind = KIND
 
     def __init__(self, cfg: BaselineConfig, ctx: ControlContext):
-        for a, g in enumerate(cfg.velocity_gain):
-            if g <= 0:
-                raise ValueError(f"velocity_gain[{a}] must be > 0")
-        if any(g < 0 for g in cfg.integral_gain):
-            raise ValueError("integral_gain must be >= 0")
         p = np.concatenate(
             [pack_header(ctx), np.asarray(cfg.velocity_gain, float),
              [1.0 if cfg.model_compensation else 0.0], np.asarray(cfg.integral_gain, float),
@@ -90,3 +70,8 @@ def baseline_step(p, s, t, x, ref, cmd, diag):
     for a in range(3):
         diag[a] = tau[a]
         diag[3 + a] = kin[3 + a]
+
+
+def build(cfg: BaselineConfig, ctx: ControlContext, variant: str | None = None) -> BaselineController:
+    """The baseline from ``[controller.baseline]`` (one variant; checked by the config layer)."""
+    return BaselineController(cfg, ctx)

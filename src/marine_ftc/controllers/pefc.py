@@ -20,12 +20,19 @@ The repaired control law, with ``Y_e = Y - Y_d`` (Eq. 2), in the force domain::
 
 from __future__ import annotations
 
-from typing import Literal
-
 import numpy as np
 from numba import njit
-from pydantic import BaseModel, ConfigDict, Field
 
+from marine_ftc.config.controllers import (
+    FaultAwareConfig,
+    ObserverConfig,
+    PEFCConfig,
+    RBFConfig,
+    RepairsConfig,
+    TriggerConfig,
+    pefc_fa_defaults,
+    printed_config,
+)
 from marine_ftc.controllers.base import CompiledController
 from marine_ftc.controllers.common import ControlContext, gmat, gpinv, header_size, pack_header
 from marine_ftc.controllers.fault_aware import allocate_fault_aware, rls_update
@@ -37,120 +44,10 @@ from marine_ftc.controllers.trigger import trigger_update
 from marine_ftc.vehicle import hydrodynamic_forces
 
 KIND = 1
-_cfg = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
-Triple = tuple[float, float, float]
-
-
-class ObserverConfig(BaseModel):
-    """Terminal sliding-mode observer (paper's observer table) and its differentiator."""
-
-    model_config = _cfg
-    b: Triple = Field(default=(1.13, 1.52, 1.52), description="E = diag(b_1..b_3), Eq. 22")
-    epsilon: Triple = Field(default=(100.0, 112.0, 120.0), description="eps_i, Eq. 23")
-    gamma: Triple = Field(default=(0.2, 0.8, 0.8), description="switching gains gamma_i, Eq. 23")
-    eta: float = Field(default=1.36, gt=1.0, lt=2.0, description="exponent, 1 < eta < 2 (Eq. 22)")
-    zeta: float = Field(default=0.1, gt=0, description="H_hat adaptation rate (table's zeta), Eq. 24")
-    substeps: int = Field(default=10, ge=1, le=1000, description="observer sub-steps per sample (repair)")
-    differentiator_L: float = Field(default=100.0, gt=0, description="Levant: bound on |d2 Delta/dt2|, m/s^3")
-    differentiator_lambda1: float = Field(default=1.5, gt=0, description="Levant sqrt gain factor")
-    differentiator_lambda0: float = Field(default=1.1, gt=0, description="Levant sign gain factor")
-    differentiator_discretization: Literal["implicit", "explicit"] = Field(
-        default="implicit", description="implicit Euler is chattering-free at the sample rate")
-    filter_time_constant: float = Field(default=1.0, gt=0, description="R14: s")
-    h_leakage: float = Field(default=1.0, ge=0, description="R13: H_hat leakage, 1/s")
-    h_max: float = Field(default=0.5, gt=0, description="R13: cap on H_hat, m/s^2")
-    d_hat_limit: Triple = Field(default=(1.5, 1.5, 2.0), description="R10 clamp on |D_hat|, m/s^2, rad/s^2")
-
-
-class RBFConfig(BaseModel):
-    """Gaussian RBF nodes on the body velocity (a grid of the per-axis centre lists)."""
-
-    model_config = _cfg
-    centers_u: list[float] = Field(default=[-1.0, 0.0, 1.0, 2.0], min_length=1, description="m/s")
-    centers_v: list[float] = Field(default=[-1.0, 0.0, 1.0], min_length=1, description="m/s")
-    centers_r: list[float] = Field(default=[-0.5, 0.0, 0.5], min_length=1, description="rad/s")
-    width: float = Field(default=1.0, gt=0, description="Gaussian width")
-
-
-class TriggerConfig(BaseModel):
-    """Event trigger (Eqs. 47-48): fire when |L - theta_held| >= d |ref| + m."""
-
-    model_config = _cfg
-    enabled: bool = Field(default=True, description="false: PFC (update at every sample)")
-    d: float = Field(default=0.3, ge=0, description="relative threshold")
-    m: float = Field(default=0.5, ge=0, description="absolute threshold, virtual-input units")
-    mode: Literal["per_thruster", "vector"] = "per_thruster"
-    relative_to: Literal["law", "held"] = Field(default="law", description="|ref| = |L| or |theta_held|")
-
-
-class RepairsConfig(BaseModel):
-    """Each repair of the printed equations, an independent switch (docs/interpretation.md)."""
-
-    model_config = _cfg
-    up_sign: bool = Field(default=True, description="R1: -u_p in Eq. 44 (cancels Eq. 8's cross term)")
-    delta_force_domain: bool = Field(default=True, description="R2: delta is a force gain (outside M)")
-    leakage_sign: bool = Field(default=True, description="R3: -psi zeta_hat, -chi Theta_hat in Eqs. 45-46")
-    fault_drive_sign: bool = Field(default=True, description="R4: positive driving term in Eq. 45")
-    zeta_hat_bounds: bool = Field(default=True, description="R5: project zeta_hat onto [0, 1]")
-    robust_term_sign: bool = Field(default=True, description="R6: a Theta phi^2 Y_e, signed (Eq. 44)")
-    observer_applied_input: bool = Field(default=True, description="R7: observer sees sat(P(theta_held))")
-    observer_lumped_f: bool = Field(default=True, description="R8: no -F(x) in Eq. 21 (as Eq. 19)")
-    observer_substeps: bool = Field(default=True, description="R9: predictive observer sub-steps")
-    observer_antiwindup: bool = Field(default=True, description="R10: clamp |D_hat| to observer.d_hat_limit")
-    virtual_input_clip: bool = Field(default=True, description="R11: clip theta to +-P^-1(theta_max)")
-    compensation_filter: bool = Field(
-        default=True, description="R14: low-pass D_hat before the control law uses it")
-    observer_h_bound: bool = Field(default=True, description="R13: leakage and cap on H_hat (Eq. 24)")
-    exact_projection_inverse: bool = Field(
-        default=True, description="R12: theta = P^-1(demanded thrust), not demanded/(sigma theta_max)")
-
-
-class FaultAwareConfig(BaseModel):
-    """PEFC-FA additions (docs/pefc_fa.md), each a switch; all off in plain PEFC."""
-
-    model_config = _cfg
-    identification: bool = Field(default=False, description="RLS estimate of each thruster's zeta")
-    allocation: bool = Field(default=False, description="least-|command| allocation on G diag(zeta)")
-    dead_latch: bool = Field(default=False, description="drop a thruster whose zeta stays ~0 while commanded")
-    observer_uses_identified: bool = Field(default=False, description="observer model uses G diag(zeta_id)")
-    forgetting: float = Field(default=0.99, gt=0.5, le=1.0, description="RLS forgetting factor per sample")
-    p0: float = Field(default=0.01, gt=0, description="initial RLS covariance")
-    p_max: float = Field(default=0.1, gt=0, description="bound on the RLS covariance diagonal")
-    bias_scale: float = Field(default=100.0, gt=0, description="N, regressor scale of the bias terms")
-    zeta_dead: float = Field(default=0.05, ge=0, lt=1, description="zeta below which a thruster counts as dead")
-    l2_weight: float = Field(default=0.01, ge=0, description="1/N: cost sum|theta| + l2/2 sum theta^2")
-    excitation_min: float = Field(default=5.0, ge=0, description="N: update after a command change this large")
-    bias_limit: float = Field(default=5.0, gt=0, description="bound on |bias|, in bias_scale units")
-    zeta_floor: float = Field(
-        default=0.1, gt=0, le=1,
-        description="allocation uses max(zeta_id, floor) until a latch: keeps a weak thruster excited")
-    latch_time: float = Field(default=3.0, gt=0, description="s of commanded samples below zeta_dead before the latch")
-    commanded_min: float = Field(default=20.0, ge=0, description="N, |command| above which a sample counts")
-    priority: tuple[Literal["surge", "sway", "yaw"], Literal["surge", "sway", "yaw"],
-                    Literal["surge", "sway", "yaw"]] = Field(
-        default=("surge", "yaw", "sway"), description="axes kept first when the demand is infeasible")
-
-
-class PEFCConfig(BaseModel):
-    """PEFC gains (paper's controller table) and options."""
-
-    model_config = _cfg
-    delta: Triple = Field(default=(12000.0, 10000.0, 16000.0), description="delta_1..3, Eq. 44")
-    sigma: float | list[float] = Field(default=0.1, description="sigma_i (per thruster), Eqs. 17, 44")
-    a: Triple = Field(default=(0.005, 0.0005, 0.05), description="MLP gains a_i, Eqs. 42, 46")
-    chi: Triple = Field(default=(0.02, 0.02, 0.02), description="Theta_hat leakage chi_i, Eq. 46")
-    gamma: float | list[float] = Field(default=[10.0, 150.0, 20.0, 100.0],
-                                       description="zeta_hat rates gamma_i ('y_i'), Eq. 45")
-    psi: float | list[float] = Field(default=0.01, description="zeta_hat leakage psi_i, Eq. 45")
-    zeta_hat0: float = Field(default=1.0, ge=0, le=1, description="initial zeta_hat (healthy)")
-    theta_hat0: float = Field(default=0.0, ge=0, description="initial Theta_hat")
-    fault_compensation: bool = Field(default=True, description="keep the -G+ G zeta_hat / sigma term")
-    observer: ObserverConfig = ObserverConfig()
-    rbf: RBFConfig = RBFConfig()
-    trigger: TriggerConfig = TriggerConfig()
-    repairs: RepairsConfig = RepairsConfig()
-    fault_aware: FaultAwareConfig = FaultAwareConfig()
+__all__ = ["KIND", "FaultAwareConfig", "ObserverConfig", "PEFCConfig", "PEFCController", "RBFConfig",
+           "RepairsConfig", "TriggerConfig", "build_pefc", "build_pefc_fa", "build_pfc", "pefc_fa_defaults",
+           "pefc_step", "printed_config"]
 
 
 # --- parameter layout after the shared header (offsets from H) -----------------------------
@@ -165,22 +62,11 @@ _NC, _WIDTH, _CENT = 51, 52, 53
 # per-thruster blocks follow the centres: sigma, gamma, psi
 
 
-def _per_thruster(value, n: int, name: str) -> np.ndarray:
+def _per_thruster(value, n: int) -> np.ndarray:
+    """A gain given once or per thruster (checked by the config layer) as an (n,) array."""
     arr = np.full(n, float(value)) if isinstance(value, float | int) else np.asarray(value, float)
-    if arr.shape != (n,):
-        raise ValueError(f"{name} has {arr.size} entries for {n} thrusters")
-    if np.any(arr <= 0):
-        raise ValueError(f"{name} must be > 0")
+    assert arr.shape == (n,), "per-thruster gains are checked by config.controller_problems"
     return arr
-
-
-def printed_config(cfg: PEFCConfig) -> PEFCConfig:
-    """The printed variant: every repair off, observer one step per sample, trigger literal."""
-    off = RepairsConfig(**{k: False for k in RepairsConfig.model_fields})
-    trig = cfg.trigger.model_copy(update=dict(d=1.0, m=0.0, relative_to="held"))
-    if not cfg.trigger.enabled:
-        trig = cfg.trigger
-    return cfg.model_copy(update=dict(repairs=off, trigger=trig))
 
 
 _AXES = {"surge": 0, "sway": 1, "yaw": 2}
@@ -211,8 +97,6 @@ class PEFCController(CompiledController):
         n = ctx.n_thrusters
         if variant == "printed":
             cfg = printed_config(cfg)
-        elif variant != "repaired":
-            raise ValueError(f"unknown variant '{variant}' (printed|repaired)")
         o, r, t, rp = cfg.observer, cfg.rbf, cfg.trigger, cfg.repairs
         centers = grid_centers(r.centers_u, r.centers_v, r.centers_r)
         sw = [rp.up_sign, rp.delta_force_domain, rp.leakage_sign, rp.fault_drive_sign,
@@ -233,17 +117,9 @@ class PEFCController(CompiledController):
             [o.h_leakage if rp.observer_h_bound else 0.0, o.h_max if rp.observer_h_bound else np.inf,
              o.filter_time_constant],
             [float(centers.shape[0]), r.width], centers.ravel(),
-            _per_thruster(cfg.sigma, n, "sigma"), _per_thruster(cfg.gamma, n, "gamma"),
-            _per_thruster(cfg.psi, n, "psi"),
+            _per_thruster(cfg.sigma, n), _per_thruster(cfg.gamma, n), _per_thruster(cfg.psi, n),
             _pack_fault_aware(cfg.fault_aware, ctx.sample_time),
         ])
-        if len(set(cfg.fault_aware.priority)) != 3:
-            raise ValueError("fault_aware.priority must name surge, sway and yaw once each")
-        for name_, arr in (("observer.b", o.b), ("observer.epsilon", o.epsilon),
-                           ("observer.gamma", o.gamma), ("delta", cfg.delta), ("a", cfg.a),
-                           ("chi", cfg.chi)):
-            if any(x <= 0 for x in arr):
-                raise ValueError(f"{name_} must be > 0")
         p = np.concatenate([pack_header(ctx), own])
         m = n + 3
         s0 = np.zeros(STATE_BASE + 3 * n + m + m * m + 3 * n)
@@ -500,34 +376,22 @@ def pefc_step(p, s, t, x, ref, cmd, diag):
         diag[10 + 5 * n + i] = latched[i]
 
 
-def pefc_fa_defaults() -> PEFCConfig:
-    """PEFC-FA's defaults: PEFC's, with every fault-aware part on, the paper's zeta_hat term off
-    (the allocation carries the faults) and a quarter of the paper's delta (docs/pefc_fa.md)."""
-    return PEFCConfig(
-        delta=(3000.0, 2500.0, 4000.0),
-        trigger=TriggerConfig(d=0.5, m=1.0),
-        fault_compensation=False,
-        fault_aware=FaultAwareConfig(identification=True, allocation=True, dead_latch=True,
-                                     observer_uses_identified=True))
+def _build(cfg: PEFCConfig, ctx: ControlContext, name: str, variant: str | None, trigger: bool):
+    if not trigger:
+        cfg = cfg.model_copy(update={"trigger": cfg.trigger.model_copy(update={"enabled": False})})
+    return PEFCController(cfg, ctx, name=name, variant=variant or "repaired")
 
 
-def _build(name: str, trigger: bool):
-    def builder(cfg: PEFCConfig, ctx: ControlContext, variant):
-        if not trigger:
-            cfg = cfg.model_copy(update={"trigger": cfg.trigger.model_copy(update={"enabled": False})})
-        return PEFCController(cfg, ctx, name=name, variant=variant or "repaired")
-
-    return builder
+def build_pefc(cfg: PEFCConfig, ctx: ControlContext, variant: str | None = None) -> PEFCController:
+    """The paper's PEFC from ``[controller.pefc]``."""
+    return _build(cfg, ctx, "pefc", variant, trigger=True)
 
 
-def _register() -> None:
-    from marine_ftc.controllers import register
-
-    register("pefc", "pefc", _build("pefc", True),
-             "the paper's PEFC: log projection, TSM observer, RBF-MLP, fault factors, event trigger")
-    register("pfc", "pefc", _build("pfc", False), "PEFC without the event trigger ([controller.pefc] gains)")
-    register("pefc-fa", "pefc_fa", _build("pefc-fa", True),
-             "fault-aware PEFC: RLS effectiveness, least-|command| null-space allocation, dead-thruster latch")
+def build_pfc(cfg: PEFCConfig, ctx: ControlContext, variant: str | None = None) -> PEFCController:
+    """PFC: PEFC with the event trigger off (``[controller.pefc]`` gains)."""
+    return _build(cfg, ctx, "pfc", variant, trigger=False)
 
 
-_register()
+def build_pefc_fa(cfg: PEFCConfig, ctx: ControlContext, variant: str | None = None) -> PEFCController:
+    """PEFC-FA from ``[controller.pefc_fa]`` (docs/pefc_fa.md)."""
+    return _build(cfg, ctx, "pefc-fa", variant, trigger=True)

@@ -1,0 +1,87 @@
+"""The built-in scenarios (``marine-ftc scenario list``): the paper's Section 5 and variations."""
+
+from __future__ import annotations
+
+import math
+
+from marine_ftc.config.checks import check_scenario
+from marine_ftc.config.controllers import ControllerConfig, PEFCConfig, pefc_fa_defaults
+from marine_ftc.config.faults import LossOfEffectiveness, PoorContact, Stuck, paper_faults
+from marine_ftc.config.references import Circle, Lawnmower, Line, Station, Trapezoid
+from marine_ftc.config.scenario import Scenario
+from marine_ftc.config.sections import (
+    DisturbanceConfig,
+    InitialState,
+    KinematicConfig,
+    SimulationConfig,
+    ThrusterConfig,
+    VehicleConfig,
+)
+from marine_ftc.errors import ConfigError
+
+
+def _paper(**over) -> Scenario:
+    base = dict(
+        name="paper",
+        description="Section 5 of the paper: trapezoidal search, ocean current, T1 poor contact "
+        "from 0 s, T2 50% from 2 s, T3 stuck at 50 N from 40 s, T4 healthy",
+        faults=paper_faults(),
+        disturbance=DisturbanceConfig(enabled=True),
+        reference=Trapezoid(),
+    )
+    base.update(over)
+    return Scenario(**base)
+
+
+def _rotation() -> ControllerConfig:
+    """Kinematics in rotation form: the reference turns through +-90 deg, where Eqs. 5-6 are
+    singular."""
+    return ControllerConfig(kinematic=KinematicConfig(law="rotation"))
+
+
+def _six_thrusters() -> Scenario:
+    a, b = 0.5 * math.sqrt(2), 0.4 * math.sqrt(2)
+    G = [[a, a, -a, -a, 1.0, 0.0], [a, -a, a, -a, 0.0, 1.0], [b, -b, -b, b, 0.0, 0.3]]
+    gamma = [10.0, 150.0, 20.0, 100.0, 10.0, 10.0]  # the paper's four, then the added two
+    ctrl = ControllerConfig(pefc=PEFCConfig(gamma=gamma),
+                            pefc_fa=pefc_fa_defaults().model_copy(update={"gamma": gamma}))
+    return _paper(name="six-thrusters", description="the paper's vehicle with a surge and a sway "
+                  "thruster added; the paper's faults", thrusters=ThrusterConfig(G=G),
+                  controller=ctrl)
+
+
+BUILTINS = {
+    "paper": lambda: _paper(),
+    "paper-slow-contact": lambda: _paper(
+        name="paper-slow-contact", faults=paper_faults(hold=1.0),
+        description="the paper's scenario with T1's poor-contact factor held 1 s per draw "
+        "(long stretches below 0.2: tracking is physically impossible at times)"),
+    "paper-fault-free": lambda: _paper(name="paper-fault-free", faults=[],
+                                       description="the paper's trajectory and current, no faults"),
+    "calm": lambda: _paper(name="calm", faults=[], disturbance=DisturbanceConfig(enabled=False),
+                           description="the paper's trajectory, no faults, no current"),
+    "line": lambda: _paper(name="line", reference=Line(start=(0.0, 0.0)), faults=[
+        LossOfEffectiveness(thruster=2, start=20.0, zeta=0.5)], vehicle=VehicleConfig(
+        initial_state=InitialState(y=-0.5)), simulation=SimulationConfig(duration=100.0),
+        description="straight line at 1 m/s, T2 loses half its effectiveness at 20 s"),
+    "circle": lambda: _paper(name="circle", reference=Circle(), controller=_rotation(), vehicle=VehicleConfig(
+        initial_state=InitialState(y=-20.5)), faults=[Stuck(thruster=3, start=30.0, bias=50.0)],
+        simulation=SimulationConfig(duration=150.0),
+        description="20 m circle at 1 m/s, T3 stuck at 50 N from 30 s"),
+    "lawnmower": lambda: _paper(name="lawnmower", reference=Lawnmower(), controller=_rotation(),
+                                vehicle=VehicleConfig(
+        initial_state=InitialState(y=-0.5)), faults=[PoorContact(thruster=1, start=0.0, hold=1.0)],
+        simulation=SimulationConfig(duration=260.0),
+        description="lawnmower survey through six waypoints, T1 poor contact"),
+    "station": lambda: _paper(name="station", reference=Station(pose=(0.0, 0.0, 0.0)),
+                              vehicle=VehicleConfig(initial_state=InitialState(x=1.0, y=-1.0, psi=0.2)),
+                              simulation=SimulationConfig(duration=100.0),
+                              description="station keeping at the origin with the paper's faults"),
+    "six-thrusters": _six_thrusters,
+}
+
+
+def builtin_scenario(name: str) -> Scenario:
+    if name not in BUILTINS:
+        raise ConfigError("scenario", f"unknown built-in '{name}' (known: {', '.join(BUILTINS)})")
+    return check_scenario(BUILTINS[name]())

@@ -1,0 +1,353 @@
+"""Controller configuration: each built-in controller's gains, the controller section of a
+scenario, and the catalogue of controllers (name -> config section, variants, builder).
+
+Everything here is pure pydantic (no numba): ``marine-ftc check`` validates a scenario -- the
+named controller's gains per thruster included -- with exactly the checks ``run`` applies,
+because both call :func:`controller_problems`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Literal, NamedTuple
+
+from pydantic import BaseModel, Field, model_validator
+
+from marine_ftc.config.base import FROZEN as _cfg
+from marine_ftc.config.base import Triple
+from marine_ftc.config.sections import KinematicConfig
+
+Problems = list[tuple[str, str]]  # (field relative to the controller's section, problem)
+
+
+def _positive(value, name: str) -> list[tuple[str, str]]:
+    return [(f"{name}[{j}]" if len(value) > 1 else name, "must be > 0")
+            for j, x in enumerate(value) if x <= 0][:1]
+
+
+def _per_thruster_problems(value, n: int, name: str) -> Problems:
+    """A gain given once (all thrusters) or once per thruster, every entry > 0."""
+    if isinstance(value, float | int):
+        return [] if value > 0 else [(name, "must be > 0")]
+    if len(value) != n:
+        return [(name, f"has {len(value)} entries for {n} thrusters")]
+    bad = [j for j, x in enumerate(value) if x <= 0]
+    return [(f"{name}[{bad[0]}]", "must be > 0")] if bad else []
+
+
+# ----------------------------------------------------------------------------- baseline
+
+class BaselineConfig(BaseModel):
+    """Gains of the baseline controller."""
+
+    model_config = _cfg
+    velocity_gain: tuple[float, float, float] = Field(
+        default=(2.0, 2.0, 4.0), description="K_v, 1/s, per axis (surge, sway, yaw)")
+    integral_gain: tuple[float, float, float] = Field(
+        default=(0.5, 0.5, 1.0), description="K_i, 1/s^2, per axis; 0 disables")
+    integral_limit: float = Field(default=2.0, gt=0, description="clamp on |int Y_e dt|, m")
+    freeze_when_saturated: bool = Field(
+        default=True, description="anti-windup: hold the integral while a thruster saturates")
+    model_compensation: bool = Field(
+        default=True, description="add the nominal hydrodynamic forces f(x)")
+
+    def problems(self, n_thrusters: int, sample_time: float) -> Problems:
+        """Checks that need the vehicle or the sample time (none for the baseline)."""
+        return []
+
+    @model_validator(mode="after")
+    def _signs(self):
+        for a, g in enumerate(self.velocity_gain):
+            if g <= 0:
+                raise ValueError(f"velocity_gain[{a}] must be > 0")
+        if any(g < 0 for g in self.integral_gain):
+            raise ValueError("integral_gain must be >= 0")
+        return self
+
+
+# ----------------------------------------------------------------------------- AOFC
+
+class AOFCConfig(BaseModel):
+    """Gains of the AOFC reconstruction (adaptive unit-vector sliding-mode FTC after Hao et al.
+    2020). Defaults are the tuned values of ``docs/aofc.md``."""
+
+    model_config = _cfg
+    surface_gain: tuple[float, float, float] = Field(
+        default=(2.0, 2.0, 40.0),
+        description="K = diag(k_s), 1/s (surge, sway, yaw): rate at which the nominal force "
+        "drives the sliding variable s = Y - Y_d to zero")
+    rho0: float = Field(
+        default=0.5, gt=0,
+        description="rho0, dimensionless: assumed lower bound of lambda_min(G zeta G^T) over "
+        "the admissible fault patterns (the unit-vector term is divided by it)")
+    boundary_layer: float = Field(
+        default=0.1, gt=0,
+        description="eps, m/s (|s| mixes m/s and rad/s): boundary layer of the unit vector "
+        "s / (|s| + eps); smaller is closer to the discontinuous law and chatters sooner")
+    adaptation_rate: tuple[float, float, float, float] = Field(
+        default=(10.0, 10.0, 10.0, 10.0),
+        description="gamma_j, N/m (N per (m/s) per s): learning rates of k_hat_j for the "
+        "dimensionless regressor phi = [1, |Y|, |Y|^2, |sat(G^+ tau_n)|/|theta_max|]")
+    leakage: tuple[float, float, float, float] = Field(
+        default=(0.001, 0.001, 0.001, 0.001),
+        description="sigma_j, (m/s)/N: sigma-modification leakage; k_hat_j settles near "
+        "|s| phi_j / sigma_j, so it also caps the adapted gains")
+    initial_gain: tuple[float, float, float, float] = Field(
+        default=(0.0, 0.0, 0.0, 0.0),
+        description="k_hat_j(0), N (all four gains are in N: phi is dimensionless)")
+    model_compensation: bool = Field(
+        default=True,
+        description="add the nominal hydrodynamic forces f_hat(Y) to tau_n (Hao's design is "
+        "model-based: the ship model is known); off, f(x) joins the lumped uncertainty")
+
+    @model_validator(mode="after")
+    def _signs(self):
+        for name in ("surface_gain", "adaptation_rate"):
+            for j, g in enumerate(getattr(self, name)):
+                if g <= 0:
+                    raise ValueError(f"{name}[{j}] must be > 0")
+        for name in ("leakage", "initial_gain"):
+            for j, g in enumerate(getattr(self, name)):
+                if g < 0:
+                    raise ValueError(f"{name}[{j}] must be >= 0")
+        return self
+
+    def problems(self, n_thrusters: int, sample_time: float) -> Problems:
+        """gamma_j sigma_j Ts < 1, else the Euler-discretised leakage overshoots."""
+        out: Problems = []
+        for j, (g, sg) in enumerate(zip(self.adaptation_rate, self.leakage, strict=True)):
+            if g * sg * sample_time >= 1.0:
+                out.append((f"adaptation_rate[{j}]",
+                            f"adaptation_rate[{j}] * leakage[{j}] * sample_time = "
+                            f"{g * sg * sample_time:.3g} >= 1: the Euler-discretised leakage "
+                            "would overshoot"))
+        return out
+
+
+# ----------------------------------------------------------------------------- PEFC
+
+class ObserverConfig(BaseModel):
+    """Terminal sliding-mode observer (paper's observer table) and its differentiator."""
+
+    model_config = _cfg
+    b: Triple = Field(default=(1.13, 1.52, 1.52), description="E = diag(b_1..b_3), Eq. 22")
+    epsilon: Triple = Field(default=(100.0, 112.0, 120.0), description="eps_i, Eq. 23")
+    gamma: Triple = Field(default=(0.2, 0.8, 0.8), description="switching gains gamma_i, Eq. 23")
+    eta: float = Field(default=1.36, gt=1.0, lt=2.0, description="exponent, 1 < eta < 2 (Eq. 22)")
+    zeta: float = Field(default=0.1, gt=0, description="H_hat adaptation rate (table's zeta), Eq. 24")
+    substeps: int = Field(default=10, ge=1, le=1000, description="observer sub-steps per sample (repair)")
+    differentiator_L: float = Field(default=100.0, gt=0, description="Levant: bound on |d2 Delta/dt2|, m/s^3")
+    differentiator_lambda1: float = Field(default=1.5, gt=0, description="Levant sqrt gain factor")
+    differentiator_lambda0: float = Field(default=1.1, gt=0, description="Levant sign gain factor")
+    differentiator_discretization: Literal["implicit", "explicit"] = Field(
+        default="implicit", description="implicit Euler is chattering-free at the sample rate")
+    filter_time_constant: float = Field(default=1.0, gt=0, description="R14: s")
+    h_leakage: float = Field(default=1.0, ge=0, description="R13: H_hat leakage, 1/s")
+    h_max: float = Field(default=0.5, gt=0, description="R13: cap on H_hat, m/s^2")
+    d_hat_limit: Triple = Field(default=(1.5, 1.5, 2.0), description="R10 clamp on |D_hat|, m/s^2, rad/s^2")
+
+
+class RBFConfig(BaseModel):
+    """Gaussian RBF nodes on the body velocity (a grid of the per-axis centre lists)."""
+
+    model_config = _cfg
+    centers_u: list[float] = Field(default=[-1.0, 0.0, 1.0, 2.0], min_length=1, description="m/s")
+    centers_v: list[float] = Field(default=[-1.0, 0.0, 1.0], min_length=1, description="m/s")
+    centers_r: list[float] = Field(default=[-0.5, 0.0, 0.5], min_length=1, description="rad/s")
+    width: float = Field(default=1.0, gt=0, description="Gaussian width")
+
+
+class TriggerConfig(BaseModel):
+    """Event trigger (Eqs. 47-48): fire when |L - theta_held| >= d |ref| + m."""
+
+    model_config = _cfg
+    enabled: bool = Field(default=True, description="false: PFC (update at every sample)")
+    d: float = Field(default=0.3, ge=0, description="relative threshold")
+    m: float = Field(default=0.5, ge=0, description="absolute threshold, virtual-input units")
+    mode: Literal["per_thruster", "vector"] = "per_thruster"
+    relative_to: Literal["law", "held"] = Field(default="law", description="|ref| = |L| or |theta_held|")
+
+
+class RepairsConfig(BaseModel):
+    """Each repair of the printed equations, an independent switch (docs/interpretation.md)."""
+
+    model_config = _cfg
+    up_sign: bool = Field(default=True, description="R1: -u_p in Eq. 44 (cancels Eq. 8's cross term)")
+    delta_force_domain: bool = Field(default=True, description="R2: delta is a force gain (outside M)")
+    leakage_sign: bool = Field(default=True, description="R3: -psi zeta_hat, -chi Theta_hat in Eqs. 45-46")
+    fault_drive_sign: bool = Field(default=True, description="R4: positive driving term in Eq. 45")
+    zeta_hat_bounds: bool = Field(default=True, description="R5: project zeta_hat onto [0, 1]")
+    robust_term_sign: bool = Field(default=True, description="R6: a Theta phi^2 Y_e, signed (Eq. 44)")
+    observer_applied_input: bool = Field(default=True, description="R7: observer sees sat(P(theta_held))")
+    observer_lumped_f: bool = Field(default=True, description="R8: no -F(x) in Eq. 21 (as Eq. 19)")
+    observer_substeps: bool = Field(default=True, description="R9: predictive observer sub-steps")
+    observer_antiwindup: bool = Field(default=True, description="R10: clamp |D_hat| to observer.d_hat_limit")
+    virtual_input_clip: bool = Field(default=True, description="R11: clip theta to +-P^-1(theta_max)")
+    compensation_filter: bool = Field(
+        default=True, description="R14: low-pass D_hat before the control law uses it")
+    observer_h_bound: bool = Field(default=True, description="R13: leakage and cap on H_hat (Eq. 24)")
+    exact_projection_inverse: bool = Field(
+        default=True, description="R12: theta = P^-1(demanded thrust), not demanded/(sigma theta_max)")
+
+
+class FaultAwareConfig(BaseModel):
+    """PEFC-FA additions (docs/pefc_fa.md), each a switch; all off in plain PEFC."""
+
+    model_config = _cfg
+    identification: bool = Field(default=False, description="RLS estimate of each thruster's zeta")
+    allocation: bool = Field(default=False, description="least-|command| allocation on G diag(zeta)")
+    dead_latch: bool = Field(default=False, description="drop a thruster whose zeta stays ~0 while commanded")
+    observer_uses_identified: bool = Field(default=False, description="observer model uses G diag(zeta_id)")
+    forgetting: float = Field(default=0.99, gt=0.5, le=1.0, description="RLS forgetting factor per sample")
+    p0: float = Field(default=0.01, gt=0, description="initial RLS covariance")
+    p_max: float = Field(default=0.1, gt=0, description="bound on the RLS covariance diagonal")
+    bias_scale: float = Field(default=100.0, gt=0, description="N, regressor scale of the bias terms")
+    zeta_dead: float = Field(default=0.05, ge=0, lt=1, description="zeta below which a thruster counts as dead")
+    l2_weight: float = Field(default=0.01, ge=0, description="1/N: cost sum|theta| + l2/2 sum theta^2")
+    excitation_min: float = Field(default=5.0, ge=0, description="N: update after a command change this large")
+    bias_limit: float = Field(default=5.0, gt=0, description="bound on |bias|, in bias_scale units")
+    zeta_floor: float = Field(
+        default=0.1, gt=0, le=1,
+        description="allocation uses max(zeta_id, floor) until a latch: keeps a weak thruster excited")
+    latch_time: float = Field(default=3.0, gt=0, description="s of commanded samples below zeta_dead before the latch")
+    commanded_min: float = Field(default=20.0, ge=0, description="N, |command| above which a sample counts")
+    priority: tuple[Literal["surge", "sway", "yaw"], Literal["surge", "sway", "yaw"],
+                    Literal["surge", "sway", "yaw"]] = Field(
+        default=("surge", "yaw", "sway"), description="axes kept first when the demand is infeasible")
+
+
+class PEFCConfig(BaseModel):
+    """PEFC gains (paper's controller table) and options."""
+
+    model_config = _cfg
+    delta: Triple = Field(default=(12000.0, 10000.0, 16000.0), description="delta_1..3, Eq. 44")
+    sigma: float | list[float] = Field(default=0.1, description="sigma_i (per thruster), Eqs. 17, 44")
+    a: Triple = Field(default=(0.005, 0.0005, 0.05), description="MLP gains a_i, Eqs. 42, 46")
+    chi: Triple = Field(default=(0.02, 0.02, 0.02), description="Theta_hat leakage chi_i, Eq. 46")
+    gamma: float | list[float] = Field(default=[10.0, 150.0, 20.0, 100.0],
+                                       description="zeta_hat rates gamma_i ('y_i'), Eq. 45")
+    psi: float | list[float] = Field(default=0.01, description="zeta_hat leakage psi_i, Eq. 45")
+    zeta_hat0: float = Field(default=1.0, ge=0, le=1, description="initial zeta_hat (healthy)")
+    theta_hat0: float = Field(default=0.0, ge=0, description="initial Theta_hat")
+    fault_compensation: bool = Field(default=True, description="keep the -G+ G zeta_hat / sigma term")
+    observer: ObserverConfig = ObserverConfig()
+    rbf: RBFConfig = RBFConfig()
+    trigger: TriggerConfig = TriggerConfig()
+    repairs: RepairsConfig = RepairsConfig()
+    fault_aware: FaultAwareConfig = FaultAwareConfig()
+
+    def problems(self, n_thrusters: int, sample_time: float) -> Problems:
+        """Per-thruster gains match the vehicle; every gain the law divides by is > 0."""
+        out: Problems = []
+        for name in ("sigma", "gamma", "psi"):
+            out += _per_thruster_problems(getattr(self, name), n_thrusters, name)
+        for name, arr in (("observer.b", self.observer.b), ("observer.epsilon", self.observer.epsilon),
+                          ("observer.gamma", self.observer.gamma), ("delta", self.delta),
+                          ("a", self.a), ("chi", self.chi)):
+            out += _positive(arr, name)
+        if len(set(self.fault_aware.priority)) != 3:
+            out.append(("fault_aware.priority", "must name surge, sway and yaw once each"))
+        return out
+
+
+def printed_config(cfg: PEFCConfig) -> PEFCConfig:
+    """The printed variant: every repair off, observer one step per sample, trigger literal."""
+    off = RepairsConfig(**{k: False for k in RepairsConfig.model_fields})
+    trig = cfg.trigger.model_copy(update=dict(d=1.0, m=0.0, relative_to="held"))
+    if not cfg.trigger.enabled:
+        trig = cfg.trigger
+    return cfg.model_copy(update=dict(repairs=off, trigger=trig))
+
+
+def pefc_fa_defaults() -> PEFCConfig:
+    """PEFC-FA's defaults: PEFC's, with every fault-aware part on, the paper's zeta_hat term off
+    (the allocation carries the faults) and a quarter of the paper's delta (docs/pefc_fa.md)."""
+    return PEFCConfig(
+        delta=(3000.0, 2500.0, 4000.0),
+        trigger=TriggerConfig(d=0.5, m=1.0),
+        fault_compensation=False,
+        fault_aware=FaultAwareConfig(identification=True, allocation=True, dead_latch=True,
+                                     observer_uses_identified=True))
+
+
+# ----------------------------------------------------------------------------- the section
+
+class ControllerConfig(BaseModel):
+    """Which controller runs, the shared kinematic gains and each controller's own gains."""
+
+    model_config = _cfg
+    name: str = Field(default="pefc", description="one of `marine-ftc controllers`")
+    variant: str | None = Field(default=None, description="controller variant (pefc: printed|repaired)")
+    kinematic: KinematicConfig = KinematicConfig()
+    baseline: BaselineConfig = BaselineConfig()
+    pefc: PEFCConfig = PEFCConfig()
+    pefc_fa: PEFCConfig = Field(default_factory=pefc_fa_defaults,
+                                description="gains of pefc-fa (docs/pefc_fa.md)")
+    aofc: AOFCConfig = AOFCConfig()
+
+
+# ----------------------------------------------------------------------------- catalogue
+
+class ControllerEntry(NamedTuple):
+    """A controller the tool can build: its config section (``[controller.<section>]``), the
+    builder (``"module:function"``, imported only when the controller is built, or a
+    callable), a one-line description and its variants (the first is the default)."""
+
+    section: str
+    builder: str | Callable
+    doc: str
+    variants: tuple[str, ...] = ("default",)
+
+
+#: name -> entry; the built-ins, plus whatever :func:`marine_ftc.controllers.register` adds
+CATALOGUE: dict[str, ControllerEntry] = {
+    "baseline": ControllerEntry(
+        "baseline", "marine_ftc.controllers.baseline:build",
+        "backstepping on Eqs. 5-7 + nominal model + pseudo-inverse allocation (not from the paper)"),
+    "pefc": ControllerEntry(
+        "pefc", "marine_ftc.controllers.pefc:build_pefc",
+        "the paper's PEFC: log projection, TSM observer, RBF-MLP, fault factors, event trigger",
+        ("repaired", "printed")),
+    "pfc": ControllerEntry(
+        "pefc", "marine_ftc.controllers.pefc:build_pfc",
+        "PEFC without the event trigger ([controller.pefc] gains)", ("repaired", "printed")),
+    "pefc-fa": ControllerEntry(
+        "pefc_fa", "marine_ftc.controllers.pefc:build_pefc_fa",
+        "fault-aware PEFC: RLS effectiveness, least-|command| null-space allocation, dead-thruster latch",
+        ("repaired", "printed")),
+    "aofc": ControllerEntry(
+        "aofc", "marine_ftc.controllers.aofc:build",
+        "AOFC reconstruction (Hao 2020): sliding surface + G^+ allocation + sigma-modified "
+        "adaptive unit-vector term; every sample"),
+}
+
+
+def resolve_variant(name: str, variant: str | None) -> str:
+    """The variant a controller runs (its default if ``None``); :class:`ValueError` if unknown."""
+    entry = CATALOGUE[name]
+    if variant is None:
+        return entry.variants[0]
+    if variant not in entry.variants:
+        if entry.variants == ("default",):
+            raise ValueError(f"controller '{name}' has no variant '{variant}'")
+        raise ValueError(f"unknown variant '{variant}' ({'|'.join(entry.variants)})")
+    return variant
+
+
+def controller_problems(controller: ControllerConfig, name: str, variant: str | None,
+                        n_thrusters: int, sample_time: float) -> list[str]:
+    """Every reason the controller ``name`` (variant) cannot be built for this vehicle, as
+    ``"field: problem"`` lines; empty if it can. ``check`` and ``run`` both call this."""
+    if name not in CATALOGUE:
+        return [f"controller.name: unknown controller '{name}' (known: {', '.join(sorted(CATALOGUE))})"]
+    entry = CATALOGUE[name]
+    try:
+        resolve_variant(name, variant)
+    except ValueError as exc:
+        return [f"controller.variant: {exc}"]
+    section = getattr(controller, entry.section, None)
+    problems = getattr(section, "problems", None)
+    if problems is None:
+        return []
+    return [f"controller.{entry.section}.{field}: {problem}"
+            for field, problem in problems(n_thrusters, sample_time)]

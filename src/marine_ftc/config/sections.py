@@ -1,0 +1,136 @@
+"""The scenario's sections other than faults, references and controller gains: simulation
+settings, the vehicle, its thrusters, the disturbance and the shared kinematic loop."""
+
+from __future__ import annotations
+
+import math
+from typing import Literal
+
+import numpy as np
+from pydantic import BaseModel, Field
+
+from marine_ftc.config.base import FROZEN as _cfg
+from marine_ftc.config.base import NonNegative, Triple
+
+#: Order of the packed plant parameter array the kernels read (:mod:`marine_ftc.vehicle`).
+PLANT_FIELDS = ("m11", "m22", "m33", "X_u", "X_uu", "Y_v", "Y_vv", "N_r", "N_rr")
+
+_A = 0.5 * np.sqrt(2.0)
+_B = 0.4 * np.sqrt(2.0)
+
+#: The salvage robot's configuration matrix, Eq. 12 (rows surge, sway, yaw; 4 thrusters).
+PAPER_G = np.array(
+    [
+        [_A, _A, -_A, -_A],
+        [_A, -_A, _A, -_A],
+        [_B, -_B, -_B, _B],
+    ]
+)
+
+#: Per-thruster saturation of the paper, theta_max = 1000 N.
+PAPER_THETA_MAX = 1000.0
+
+
+class DivergenceConfig(BaseModel):
+    """Bounds beyond which a run is declared diverged (stops, reports, keeps what it has)."""
+
+    model_config = _cfg
+    max_position: float = Field(default=1.0e4, gt=0, description="m, |x| and |y|")
+    max_heading: float = Field(default=1.0e3, gt=0, description="rad, |psi| (unwrapped)")
+    max_speed: float = Field(default=50.0, gt=0, description="m/s, |u| and |v|")
+    max_yaw_rate: float = Field(default=20.0, gt=0, description="rad/s, |r|")
+
+
+class SimulationConfig(BaseModel):
+    """Time grid, seed and metric window."""
+
+    model_config = _cfg
+    duration: float = Field(default=200.0, gt=0, description="s")
+    dt: float = Field(default=0.001, gt=0, description="plant RK4 step, s")
+    sample_time: float = Field(default=0.01, gt=0, description="controller sample time, s (multiple of dt)")
+    seed: int = Field(default=0, ge=0, description="seeds the noise and the poor-contact draws")
+    transient: float = Field(default=10.0, ge=0, description="s excluded from '_steady' metrics")
+    divergence: DivergenceConfig = DivergenceConfig()
+
+
+class InitialState(BaseModel):
+    """Initial pose and body velocities."""
+
+    model_config = _cfg
+    x: float = 0.0
+    y: float = 9.5
+    psi: float = 0.0
+    u: float = 0.0
+    v: float = 0.0
+    r: float = 0.0
+
+    def array(self) -> np.ndarray:
+        return np.array([self.x, self.y, self.psi, self.u, self.v, self.r])
+
+
+class VehicleConfig(BaseModel):
+    """Rigid-body plus added mass (published) and damping (not published; our defaults).
+
+    Damping follows the Fossen convention: derivatives are negative (see docs/interpretation.md).
+    Defaults: CyberShip II diagonal damping scaled by the m_ii ratios.
+    """
+
+    model_config = _cfg
+    m11: float = Field(default=2345.31, gt=0, description="m - X_udot, kg")
+    m22: float = Field(default=2900.8, gt=0, description="m - Y_vdot, kg")
+    m33: float = Field(default=1373.916, gt=0, description="I_z - N_rdot, kg m^2")
+    X_u: float = Field(default=-65.5, le=0, description="linear surge damping, N s/m")
+    X_uu: float = Field(default=-120.9, le=0, description="quadratic surge damping X_|u|u, N s^2/m^2")
+    Y_v: float = Field(default=-76.3, le=0, description="linear sway damping, N s/m")
+    Y_vv: float = Field(default=-3132.0, le=0, description="quadratic sway damping Y_|v|v, N s^2/m^2")
+    N_r: float = Field(default=-945.8, le=0, description="linear yaw damping, N m s")
+    N_rr: float = Field(default=-373.3, le=0, description="quadratic yaw damping N_|r|r, N m s^2")
+    initial_state: InitialState = InitialState()
+
+    def plant(self) -> np.ndarray:
+        """The hydrodynamic parameters as the kernels read them (:data:`PLANT_FIELDS` order)."""
+        return np.array([getattr(self, f) for f in PLANT_FIELDS], dtype=np.float64)
+
+
+class ThrusterConfig(BaseModel):
+    """Configuration matrix G (3 x n, Eq. 12) and saturation theta_max (N, scalar or per thruster)."""
+
+    model_config = _cfg
+    G: list[list[float]] = Field(default=PAPER_G.tolist(), description="rows: surge, sway, yaw")
+    theta_max: float | list[float] = Field(default=PAPER_THETA_MAX, description="N")
+
+    @property
+    def n(self) -> int:
+        return len(self.G[0])
+
+    def theta_max_array(self) -> np.ndarray:
+        tm = self.theta_max
+        return np.full(self.n, float(tm)) if isinstance(tm, float | int) else np.asarray(tm, float)
+
+
+class DisturbanceConfig(BaseModel):
+    """d(t) = bias + amplitude sin(frequency t + phase) + band-limited white noise, per axis."""
+
+    model_config = _cfg
+    enabled: bool = Field(description="required: the disturbance is never silently off")
+    amplitude: tuple[float, float, float] = Field(default=(30.0, 30.0, 30.0), description="N, N, N m")
+    frequency: tuple[float, float, float] = Field(default=(2.0, 2.0, 1.0), description="rad/s")
+    phase: tuple[float, float, float] = Field(default=(0.0, math.pi / 2, 0.0), description="rad")
+    bias: tuple[float, float, float] = Field(default=(0.0, 0.0, 0.0), description="N, N, N m")
+    noise_power: NonNegative | tuple[NonNegative, NonNegative, NonNegative] = Field(
+        default=100.0, description="'intensity' (Simulink noise power); sigma = sqrt(power/interval)")
+    noise_interval: float = Field(default=1.0, gt=0, description="s each noise sample is held")
+
+
+class KinematicConfig(BaseModel):
+    """Gains of the kinematic virtual laws, Eqs. 5-7, shared by every controller."""
+
+    model_config = _cfg
+    k1: float = Field(default=40.0, gt=0, description="surge position gain, 1/s")
+    k3: float = Field(default=2.0, gt=0, description="sway position gain, 1/s")
+    k5: float = Field(default=10.0, gt=0, description="heading gain, 1/s")
+    cos_guard: float = Field(default=0.1, gt=0, le=1, description="floor on |cos psi| in Eqs. 5-6")
+    law: Literal["paper", "rotation"] = Field(
+        default="paper", description="paper: Eqs. 5-6 (singular at psi = +-90 deg); rotation: R(psi)^T form")
+    error_limits: Triple = Field(
+        default=(0.0, 0.0, 0.0), description="m, m, rad: k e -> k l tanh(e/l) in Eqs. 5-7; 0 = off (as printed)")

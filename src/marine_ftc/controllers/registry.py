@@ -1,0 +1,51 @@
+"""The controller registry: name -> config section, builder, description, variants.
+
+The built-in controllers are declared once, as data, in
+:data:`marine_ftc.config.controllers.CATALOGUE` (so that ``marine-ftc check`` knows every name
+and checks its gains without loading a kernel); their modules are imported only when a
+controller is built. :func:`register` adds a controller at run time, the same way.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable
+
+from marine_ftc.config.controllers import CATALOGUE, ControllerEntry, controller_problems
+from marine_ftc.errors import ConfigError
+
+#: the live registry (the catalogue itself: one table for built-ins and added controllers)
+REGISTRY: dict[str, ControllerEntry] = CATALOGUE
+
+
+def register(name: str, section: str, builder: str | Callable, doc: str,
+             variants: tuple[str, ...] = ("default",)) -> None:
+    """Add controller ``name``: gains from ``[controller.<section>]``, built by ``builder``
+    (a callable ``(section_config, ctx, variant) -> controller`` or ``"module:function"``)."""
+    REGISTRY[name] = ControllerEntry(section, builder, doc, tuple(variants))
+
+
+def controller_names() -> list[str]:
+    """Every registered controller, sorted."""
+    return sorted(REGISTRY)
+
+
+def _resolve(builder: str | Callable) -> Callable:
+    if callable(builder):
+        return builder
+    module, _, attr = builder.partition(":")
+    return getattr(importlib.import_module(module), attr)
+
+
+def build_controller(name: str, controller_cfg, ctx, variant: str | None = None):
+    """Instantiate registered controller ``name`` from the scenario's controller section.
+
+    Raises :class:`ConfigError` (a ``ValueError``) for an unknown name, an unknown variant or
+    gains that do not fit the vehicle -- the same checks ``marine-ftc check`` applies.
+    """
+    lines = controller_problems(controller_cfg, name, variant, ctx.n_thrusters, ctx.sample_time)
+    if lines:
+        raise ConfigError.from_lines(lines)
+    entry = REGISTRY[name]
+    variant = variant if variant is not None else entry.variants[0]
+    return _resolve(entry.builder)(getattr(controller_cfg, entry.section), ctx, variant)
