@@ -16,7 +16,9 @@ import numpy as np
 
 from marine_ftc.controllers.dispatch import controller_step
 from marine_ftc.scenario import builtin_scenario, compile_scenario
-from marine_ftc.simulate import advance, run_inputs
+from marine_ftc.sim.inputs import compile_tables
+from marine_ftc.sim.kernels import TickLog, advance, plant_work
+from marine_ftc.simulate import run_inputs
 
 
 def numpy_rk4_step(x, tau, d, plant, dt):
@@ -53,21 +55,16 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=5)
     args = ap.parse_args()
     sc = builtin_scenario("paper")
-    inp = compile_scenario(sc, controller="baseline")
+    inp = compile_tables(sc)
     n = inp.theta_max.shape[0]
-    f, d = inp.faults, inp.dist
-    sc_ = dict(zeta=np.ones(n), chi=np.zeros(n), ths=np.zeros(n), U=np.zeros(n), d=np.zeros(3),
-               a=np.zeros(n), q=np.zeros(n), lu=np.zeros(n), ld=np.zeros(3), lz=np.zeros(n),
-               lc=np.zeros(n), lt=np.zeros(n))
+    work = plant_work(n)
+    log = TickLog(*(np.zeros(k) for k in (n, 3, n, n, n, n, n)))
     cmd = np.array([100.0, 100.0, -100.0, -100.0])
     x = inp.x0.copy()
     steps = 200_000
 
     def plant_compiled():
-        advance(x, cmd, 0, steps, inp.dt, inp.plant, inp.G, inp.theta_max, f.ints, f.reals,
-                f.draws, d.coef, d.noise, d.hold_steps, d.enabled, sc_["zeta"], sc_["chi"],
-                sc_["ths"], sc_["U"], sc_["d"], sc_["a"], sc_["q"], sc_["lu"], sc_["ld"], sc_["lz"],
-                sc_["lc"], sc_["lt"])
+        advance(x, cmd, 0, steps, inp.dt, inp.plant_bundle, inp.faults, inp.dist, work, log)
 
     plant_compiled()
     t_plant = best(plant_compiled, args.repeat) / steps * 1e6

@@ -9,6 +9,8 @@ import math
 
 import numpy as np
 
+from marine_ftc.disturbance import CurrentTables
+from marine_ftc.faults import FaultTables
 from marine_ftc.reference import Station
 from marine_ftc.scenario import (
     ControllerConfig,
@@ -19,7 +21,7 @@ from marine_ftc.scenario import (
     VehicleConfig,
     validate_scenario,
 )
-from marine_ftc.simulate import advance
+from marine_ftc.sim.kernels import Plant, TickLog, advance, plant_work
 from marine_ftc.thrusters import PAPER_G, PAPER_THETA_MAX
 
 #: the default (CyberShip-scaled) plant of the scenario, PLANT_FIELDS order
@@ -109,43 +111,14 @@ def kernel_integrate(
     n = G.shape[1]
     x = np.array(x0, dtype=np.float64)
     tm = np.full(n, PAPER_THETA_MAX if theta_max is None else theta_max, dtype=np.float64)
-    ints = np.zeros((0, 7), dtype=np.int64)
-    reals = np.zeros((0, 5))
-    draws = np.zeros(1)
+    faults = FaultTables(np.zeros((0, 7), dtype=np.int64), np.zeros((0, 5)), np.zeros(1))
     if d_coef is None:
-        coef, on = np.zeros((3, 4)), 0.0
+        current = CurrentTables(np.zeros((3, 4)), np.zeros((1, 3)), 1, 0.0)
     else:
-        coef, on = np.ascontiguousarray(d_coef, dtype=np.float64), 1.0
-    noise = np.zeros((1, 3))
-    advance(
-        x,
-        np.asarray(command, dtype=np.float64),
-        k0,
-        n_steps,
-        dt,
-        plant,
-        G,
-        tm,
-        ints,
-        reals,
-        draws,
-        coef,
-        noise,
-        1,
-        on,
-        np.ones(n),
-        np.zeros(n),
-        np.zeros(n),
-        np.zeros(n),
-        np.zeros(3),
-        np.zeros(n),
-        np.zeros(n),
-        np.zeros(n),
-        np.zeros(3),
-        np.zeros(n),
-        np.zeros(n),
-        np.zeros(n),
-    )
+        current = CurrentTables(np.ascontiguousarray(d_coef, dtype=np.float64), np.zeros((1, 3)), 1, 1.0)
+    log = TickLog(*(np.zeros(k) for k in (n, 3, n, n, n, n, n)))
+    advance(x, np.asarray(command, dtype=np.float64), k0, n_steps, dt, Plant(plant, G, tm), faults,
+            current, plant_work(n), log)
     return x
 
 

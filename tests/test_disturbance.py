@@ -11,8 +11,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from support import ConstantController, make_scenario
 
-from marine_ftc.disturbance import compile_disturbance, disturbance_at
+from marine_ftc.disturbance import compile_disturbance, current_at_samples, current_start, current_step
 from marine_ftc.scenario import DisturbanceConfig
+from marine_ftc.sim.inputs import compile_tables
 from marine_ftc.simulate import simulate
 from marine_ftc.thrusters import PAPER_G, pseudo_inverse
 
@@ -108,16 +109,33 @@ def test_noise_is_held_for_interval_seconds(interval, dt, ts):
 
 
 def test_noise_is_held_at_plant_rate_in_the_kernel():
-    """disturbance_at at plant step k returns held sample k // hold_steps, at any stage time."""
+    """current_step at plant step k uses held sample k // hold_steps at all three RK4 times."""
     dt, interval = 0.001, 0.007
     tabs = compile_disturbance(noise_only(100.0, interval), dt, 1.0, np.random.default_rng(3))
-    out = np.empty(3)
+    sn, cs, rc, rs = (np.empty(3) for _ in range(4))
+    outs = [np.empty(3) for _ in range(3)]
     for k in range(0, 1000, 3):
-        for frac in (0.0, 0.5, 1.0):
-            disturbance_at(
-                (k + frac) * dt, k, tabs.coef, tabs.noise, tabs.hold_steps, tabs.enabled, out
-            )
+        current_start(k * dt, dt, tabs, sn, cs, rc, rs)
+        current_step(k, tabs, sn, cs, rc, rs, *outs)
+        for out in outs:
             np.testing.assert_array_equal(out, tabs.noise[k // 7])
+
+
+def test_the_lower_bound_sees_the_runs_current_sample_for_sample():
+    """One current kernel: what the lower bound samples is what the run logged, bit for bit."""
+    from marine_ftc.lower_bound import lower_bound
+    from marine_ftc.scenario import builtin_scenario
+    from marine_ftc.simulate import simulate
+
+    sc = builtin_scenario("paper")
+    sc = sc.model_copy(update={"simulation": sc.simulation.model_copy(update={"duration": 45.0})})
+    ds = simulate(sc, "baseline").dataset
+    logged = np.stack([ds[f"disturbance_{a}"].values for a in "uvr"], axis=1)
+    np.testing.assert_array_equal(lower_bound(sc).disturbance, logged)
+    samples = np.empty_like(logged)
+    tabs = compile_tables(sc)
+    current_at_samples(tabs.n_ticks, tabs.n_sub, tabs.dt, tabs.current, samples)
+    np.testing.assert_array_equal(samples, logged)
 
 
 # ----------------------------------------------------------------------------- sinusoids

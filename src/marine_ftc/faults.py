@@ -10,6 +10,7 @@ A fault takes effect from the plant step that contains its start time.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -34,18 +35,26 @@ __all__ = ["FAULT_KINDS", "KIND_CODES", "Fault", "FaultTables", "Interruption", 
            "paper_faults"]
 
 
-class FaultTables:
-    """Flat arrays a numba kernel reads: one row per fault, in order of start time.
+# columns of FaultTables.ints and FaultTables.reals
+I_THRUSTER, I_START, I_END, I_KIND, I_HOLD, I_DRAW_OFFSET, I_N_DRAWS = range(7)
+R_ZETA, R_BIAS, R_AMPLITUDE, R_FREQUENCY, R_PHASE = range(5)
+N_INTS, N_REALS = 7, 5
 
-    ``ints[j] = [thruster (0-based), k_start, k_end (-1: none), kind, hold_steps, draw_offset,
-    n_draws]``; ``reals[j] = [zeta, bias, amplitude, frequency, phase]``; ``draws`` holds the
-    poor-contact effectiveness samples of every fault back to back.
+
+class FaultTables(NamedTuple):
+    """Flat arrays the fault kernels read (a numba-friendly bundle): one row per fault, in
+    order of start time.
+
+    ``ints[j]``: columns ``I_THRUSTER`` (0-based), ``I_START`` and ``I_END`` (plant steps;
+    -1: no end), ``I_KIND`` (a :data:`KIND_CODES` value), ``I_HOLD`` (plant steps per
+    poor-contact draw), ``I_DRAW_OFFSET``, ``I_N_DRAWS``; ``reals[j]``: ``R_ZETA``,
+    ``R_BIAS``, ``R_AMPLITUDE``, ``R_FREQUENCY``, ``R_PHASE``; ``draws`` holds the poor-contact effectiveness
+    samples of every fault back to back.
     """
 
-    def __init__(self, ints: np.ndarray, reals: np.ndarray, draws: np.ndarray):
-        self.ints = ints
-        self.reals = reals
-        self.draws = draws
+    ints: np.ndarray
+    reals: np.ndarray
+    draws: np.ndarray
 
 
 def _step_index(t: float, dt: float) -> int:
@@ -60,8 +69,8 @@ def compile_faults(faults, n_thrusters: int, dt: float, duration: float, rng: np
     """
     order = sorted(range(len(faults)), key=lambda j: (faults[j].start, j))
     n = len(faults)
-    ints = np.zeros((max(n, 1), 7), dtype=np.int64)
-    reals = np.zeros((max(n, 1), 5), dtype=np.float64)
+    ints = np.zeros((max(n, 1), N_INTS), dtype=np.int64)
+    reals = np.zeros((max(n, 1), N_REALS), dtype=np.float64)
     draws_list = []
     offset = 0
     for row, j in enumerate(order):
@@ -76,58 +85,61 @@ def compile_faults(faults, n_thrusters: int, dt: float, duration: float, rng: np
             stop = duration if f.end is None else min(f.end, duration)
             n_draws = max(1, math.ceil((stop - f.start) / (hold_steps * dt)) + 1)
             draws_list.append(rng.uniform(f.lo, f.hi, size=n_draws))
-        ints[row] = [f.thruster - 1, k0, k_end, KIND_CODES[f.kind], hold_steps, offset, n_draws]
+        r = ints[row]
+        r[I_THRUSTER], r[I_START], r[I_END], r[I_KIND] = f.thruster - 1, k0, k_end, KIND_CODES[f.kind]
+        r[I_HOLD], r[I_DRAW_OFFSET], r[I_N_DRAWS] = hold_steps, offset, n_draws
         offset += n_draws
-        zeta = getattr(f, "zeta", 1.0)
-        reals[row] = [zeta, getattr(f, "bias", 0.0), getattr(f, "amplitude", 0.0),
-                      getattr(f, "frequency", 0.0), getattr(f, "phase", 0.0)]
+        q = reals[row]
+        q[R_ZETA] = getattr(f, "zeta", 1.0)
+        q[R_BIAS], q[R_AMPLITUDE] = getattr(f, "bias", 0.0), getattr(f, "amplitude", 0.0)
+        q[R_FREQUENCY], q[R_PHASE] = getattr(f, "frequency", 0.0), getattr(f, "phase", 0.0)
     draws = np.concatenate(draws_list) if draws_list else np.zeros(1)
     if n == 0:
-        ints = np.zeros((0, 7), dtype=np.int64)
-        reals = np.zeros((0, 5), dtype=np.float64)
+        ints = np.zeros((0, N_INTS), dtype=np.int64)
+        reals = np.zeros((0, N_REALS), dtype=np.float64)
     return FaultTables(ints, reals, draws)
 
 
 @njit(cache=True)
-def fault_state(
-    k: int, dt: float, ints: np.ndarray, reals: np.ndarray, draws: np.ndarray,
-    zeta: np.ndarray, chi: np.ndarray, theta_s: np.ndarray,
-) -> None:
+def fault_state(k: int, dt: float, faults: FaultTables, zeta: np.ndarray, chi: np.ndarray,
+                theta_s: np.ndarray) -> None:
     """zeta, chi, theta_s of every thruster during plant step ``k`` (Table 1, Eq. 13)."""
+    ints, reals, draws = faults.ints, faults.reals, faults.draws
     for i in range(zeta.shape[0]):
         zeta[i] = 1.0
         chi[i] = 0.0
         theta_s[i] = 0.0
     t = k * dt
     for j in range(ints.shape[0]):
-        k0 = ints[j, 1]
-        k_end = ints[j, 2]
+        k0 = ints[j, I_START]
+        k_end = ints[j, I_END]
         if k < k0 or (k_end >= 0 and k >= k_end):
             continue
-        i = ints[j, 0]
-        kind = ints[j, 3]
+        i = ints[j, I_THRUSTER]
+        kind = ints[j, I_KIND]
         if kind == NORMAL:
             zeta[i] = 1.0
             chi[i] = 0.0
             theta_s[i] = 0.0
         elif kind == LOSS_OF_EFFECTIVENESS:
-            zeta[i] = reals[j, 0]
+            zeta[i] = reals[j, R_ZETA]
             chi[i] = 0.0
             theta_s[i] = 0.0
         elif kind == STUCK:
             zeta[i] = 0.0
             chi[i] = 1.0
-            theta_s[i] = reals[j, 1] + reals[j, 2] * np.sin(reals[j, 3] * t + reals[j, 4])
+            theta_s[i] = reals[j, R_BIAS] + reals[j, R_AMPLITUDE] * np.sin(
+                reals[j, R_FREQUENCY] * t + reals[j, R_PHASE])
         elif kind == INTERRUPTION:
             zeta[i] = 0.0
             chi[i] = 0.0
             theta_s[i] = 0.0
         else:  # POOR_CONTACT
-            idx = (k - k0) // ints[j, 4]
-            n_draws = ints[j, 6]
+            idx = (k - k0) // ints[j, I_HOLD]
+            n_draws = ints[j, I_N_DRAWS]
             if idx >= n_draws:
                 idx = n_draws - 1
-            zeta[i] = draws[ints[j, 5] + idx]
+            zeta[i] = draws[ints[j, I_DRAW_OFFSET] + idx]
             chi[i] = 0.0
             theta_s[i] = 0.0
 

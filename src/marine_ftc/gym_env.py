@@ -22,7 +22,8 @@ from gymnasium import spaces
 
 from marine_ftc.config import builtin_scenario, load_scenario
 from marine_ftc.controllers.kinematic import wrap_angle
-from marine_ftc.simulate import advance, check_state, compile_scenario
+from marine_ftc.sim.inputs import compile_tables
+from marine_ftc.sim.kernels import TickLog, advance, check_state, plant_work
 
 
 class SalvageEnv(gym.Env):
@@ -36,11 +37,12 @@ class SalvageEnv(gym.Env):
         self.scenario = sc
         self.w_psi = float(w_psi)
         self.w_thrust = float(w_thrust)
-        self._inp = compile_scenario(sc, controller="baseline")
+        self._inp = compile_tables(sc)
         n = self._inp.theta_max.shape[0]
         self.action_space = spaces.Box(-1.0, 1.0, shape=(n,), dtype=np.float64)
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(15,), dtype=np.float64)
-        self._scratch = None
+        self._work = None
+        self._log = None
         self._j = 0
         self._x = None
 
@@ -55,12 +57,11 @@ class SalvageEnv(gym.Env):
         sc = self.scenario
         if seed is not None:
             sc = sc.model_copy(update={"simulation": sc.simulation.model_copy(update={"seed": int(seed)})})
-            self._inp = compile_scenario(sc, controller="baseline")
+            self._inp = compile_tables(sc)
         n = self._inp.theta_max.shape[0]
-        self._scratch = dict(zeta=np.ones(n), chi=np.zeros(n), ths=np.zeros(n), U=np.zeros(n),
-                             d=np.zeros(3), acc_abs=np.zeros(n), acc_sq=np.zeros(n),
-                             log_U=np.zeros(n), log_d=np.zeros(3), lz=np.zeros(n), lc=np.zeros(n),
-                             lt=np.zeros(n))
+        self._work = plant_work(n)
+        self._log = TickLog(np.zeros(n), np.zeros(3), np.zeros(n), np.zeros(n), np.zeros(n),
+                            np.zeros(n), np.zeros(n))
         self._x = self._inp.x0.astype(np.float64).copy()
         self._j = 0
         return self._obs(), {}
@@ -71,21 +72,18 @@ class SalvageEnv(gym.Env):
         inp = self._inp
         a = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
         cmd = a * inp.theta_max
-        s = self._scratch
-        f, d = inp.faults, inp.dist
-        advance(self._x, cmd, self._j * inp.n_sub, inp.n_sub, inp.dt, inp.plant, inp.G,
-                inp.theta_max, f.ints, f.reals, f.draws, d.coef, d.noise, d.hold_steps, d.enabled,
-                s["zeta"], s["chi"], s["ths"], s["U"], s["d"], s["acc_abs"], s["acc_sq"],
-                s["log_U"], s["log_d"], s["lz"], s["lc"], s["lt"])
+        log = self._log
+        advance(self._x, cmd, self._j * inp.n_sub, inp.n_sub, inp.dt, inp.plant_bundle, inp.faults,
+                inp.dist, self._work, log)
         self._j += 1
         obs = self._obs()
         e = obs[6:9]
         dt_ctrl = inp.n_sub * inp.dt
-        effort = float(np.sum(s["acc_abs"] / inp.theta_max)) / dt_ctrl
+        effort = float(np.sum(log.abs_integral / inp.theta_max)) / dt_ctrl
         reward = -(e[0] ** 2 + e[1] ** 2 + self.w_psi * e[2] ** 2) - self.w_thrust * effort
         terminated = check_state(self._x, inp.bounds) != 0
         truncated = self._j >= inp.n_ticks
-        info = {"thrust_applied": s["log_U"].copy(), "zeta": s["zeta"].copy(),
+        info = {"thrust_applied": log.U.copy(), "zeta": self._work.zeta.copy(),
                 "time": self._j * dt_ctrl}
         return obs, float(reward), bool(terminated), bool(truncated), info
 

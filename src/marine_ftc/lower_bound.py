@@ -58,8 +58,9 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from marine_ftc.disturbance import disturbance_at
+from marine_ftc.disturbance import current_at_samples
 from marine_ftc.faults import fault_state
+from marine_ftc.sim.inputs import compile_tables
 from marine_ftc.vehicle import hydrodynamic_forces_vec
 
 #: relative tolerance on force (N) below which a residual counts as produced
@@ -460,13 +461,10 @@ def allocate(G, tau, lo, hi, w, o, method: str = "auto"):
 # ----------------------------------------------------------------------------- inputs
 
 @njit(cache=True)
-def _sample_faults_and_current(n_ticks, n_sub, dt, f_ints, f_reals, f_draws, d_coef, d_noise,
-                               d_hold, d_on, zeta, chi, ths, dist):
-    """zeta, chi, theta_s and d at the first plant step of every control sample (as the run)."""
+def _sample_faults(n_ticks, n_sub, dt, faults, zeta, chi, ths):
+    """zeta, chi, theta_s at the first plant step of every control sample (as the run)."""
     for j in range(n_ticks):
-        k = j * n_sub
-        fault_state(k, dt, f_ints, f_reals, f_draws, zeta[j], chi[j], ths[j])
-        disturbance_at(k * dt, k, d_coef, d_noise, d_hold, d_on, dist[j])
+        fault_state(j * n_sub, dt, faults, zeta[j], chi[j], ths[j])
 
 
 def reference_body_motion(ref: np.ndarray):
@@ -505,17 +503,15 @@ def lower_bound(scenario, *, method: str = "auto", payback_window: float = 1.0) 
     """Strict and consistent thrust lower bounds of a :class:`~marine_ftc.scenario.Scenario`.
 
     Uses the fault tables, disturbance tables and seeds that a run of ``scenario`` uses
-    (:func:`~marine_ftc.scenario.compile_scenario`).  ``method``: ``"auto"`` or ``"lp"``
+    (:func:`~marine_ftc.sim.inputs.compile_tables`).  ``method``: ``"auto"`` or ``"lp"``
     (see :func:`allocate`).  ``payback_window`` (s): an impulse of the consistent bound is
     paid at the cheapest feasible sample within this time after it is needed (and before the
     next infeasible interval).
     """
-    from marine_ftc.simulate import compile_scenario
-
     if payback_window < 0:
         raise ValueError("payback_window must be >= 0")
     t_start = _time.perf_counter()
-    inp = compile_scenario(scenario, controller="baseline")  # only its tables are used
+    inp = compile_tables(scenario)
     N = inp.n_ticks
     ts = inp.n_sub * inp.dt
     G = np.ascontiguousarray(inp.G, dtype=float)
@@ -523,9 +519,8 @@ def lower_bound(scenario, *, method: str = "auto", payback_window: float = 1.0) 
     plant = inp.plant
     zeta, chi, ths = np.ones((N, n)), np.zeros((N, n)), np.zeros((N, n))
     dist = np.zeros((N, 3))
-    f, d = inp.faults, inp.dist
-    _sample_faults_and_current(N, inp.n_sub, inp.dt, f.ints, f.reals, f.draws, d.coef, d.noise,
-                               d.hold_steps, d.enabled, zeta, chi, ths, dist)
+    _sample_faults(N, inp.n_sub, inp.dt, inp.faults, zeta, chi, ths)
+    current_at_samples(N, inp.n_sub, inp.dt, inp.current, dist)  # the run's own kernel
     ref = inp.ref_tab
     Y, dY = reference_body_motion(ref)
     tau = plant[:3] * dY + hydrodynamic_forces_vec(Y[:, 0], Y[:, 1], Y[:, 2], plant) - dist

@@ -20,8 +20,22 @@ compiled.  Any other object that satisfies the protocol runs through a Python lo
 from __future__ import annotations
 
 import math
+from typing import Protocol, runtime_checkable
 
 import numpy as np
+
+
+@runtime_checkable
+class Controller(Protocol):
+    """The controller protocol (see the module docstring); :func:`check_controller` checks it."""
+
+    name: str
+    n_thrusters: int
+    diagnostic_names: tuple[str, ...]
+
+    def reset(self) -> None: ...
+
+    def step(self, t: float, state: np.ndarray, reference: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
 
 
 class CompiledController:

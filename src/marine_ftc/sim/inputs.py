@@ -1,0 +1,126 @@
+"""A scenario compiled to what the kernels read: time grid, reference table, the true plant,
+fault and current tables (seeded draws), divergence bounds -- and, for a run, the controller.
+
+:func:`compile_tables` needs no controller (the lower bound and the Gymnasium environment use
+it); :func:`compile_scenario` adds the controller, built from the scenario's gains after the
+same checks ``marine-ftc check`` applies.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from marine_ftc import __version__
+from marine_ftc.config.checks import check_scenario, check_semantics
+from marine_ftc.config.scenario import Scenario
+from marine_ftc.config.toml_io import to_toml
+from marine_ftc.controllers.base import Controller
+from marine_ftc.controllers.common import ControlContext
+from marine_ftc.controllers.registry import build_controller
+from marine_ftc.disturbance import CurrentTables, compile_disturbance
+from marine_ftc.faults import FaultTables, compile_faults
+from marine_ftc.sim.kernels import Plant
+
+# seed-stream indices: one child stream per random source, so adding one changes no other
+_STREAM_DISTURBANCE, _STREAM_FAULTS = 0, 1
+
+
+@dataclass(frozen=True)
+class RunTables:
+    """Everything a run of a scenario needs except the controller, as flat arrays."""
+
+    scenario: Scenario
+    dt: float  # plant step, s
+    n_sub: int  # plant steps per control sample
+    n_ticks: int  # control samples in the run
+    x0: np.ndarray  # initial state (6,)
+    ref_tab: np.ndarray  # reference at every sample (n_ticks, 9)
+    plant: np.ndarray  # true hydrodynamic parameters (PLANT_FIELDS order)
+    G: np.ndarray  # 3 x n
+    theta_max: np.ndarray  # (n,), N
+    faults: FaultTables
+    dist: CurrentTables
+    bounds: np.ndarray  # divergence bounds on |x|, |y|, |psi|, |u|, |v|, |r|
+    transient: float = 10.0
+
+    @property
+    def sample_time(self) -> float:
+        return self.n_sub * self.dt
+
+    @property
+    def current(self) -> CurrentTables:
+        return self.dist
+
+    @property
+    def plant_bundle(self) -> Plant:
+        return Plant(self.plant, self.G, self.theta_max)
+
+
+@dataclass(frozen=True)
+class SimulationInputs(RunTables):
+    """The tables plus the controller that runs on them and the metadata stored with the result."""
+
+    controller: Controller | None = None
+    meta: dict = field(default_factory=dict)
+
+
+def compile_tables(sc: Scenario) -> RunTables:
+    """Scenario -> :class:`RunTables` (seeded fault and current draws); checks its cross-field
+    consistency first."""
+    check_semantics(sc)
+    s = sc.simulation
+    n_sub = round(s.sample_time / s.dt)
+    n_ticks = round(s.duration / s.sample_time)
+    ts = n_sub * s.dt
+    G = np.ascontiguousarray(sc.thrusters.G, dtype=np.float64)
+    streams = np.random.SeedSequence(s.seed).spawn(2)
+    faults = compile_faults(sc.faults, G.shape[1], s.dt, s.duration,
+                            np.random.default_rng(streams[_STREAM_FAULTS]))
+    dist = compile_disturbance(sc.disturbance, s.dt, s.duration,
+                               np.random.default_rng(streams[_STREAM_DISTURBANCE]))
+    d = s.divergence
+    return RunTables(
+        scenario=sc, dt=s.dt, n_sub=n_sub, n_ticks=n_ticks, x0=sc.vehicle.initial_state.array(),
+        ref_tab=np.ascontiguousarray(sc.reference.evaluate(np.arange(n_ticks) * ts)),
+        plant=sc.vehicle.plant(), G=G, theta_max=sc.thrusters.theta_max_array(), faults=faults,
+        dist=dist, transient=s.transient,
+        bounds=np.array([d.max_position, d.max_position, d.max_heading, d.max_speed, d.max_speed,
+                         d.max_yaw_rate]))
+
+
+def control_context(sc: Scenario) -> ControlContext:
+    """What a controller may know of the vehicle: the scenario's model, thrusters, gains."""
+    k = sc.controller.kinematic
+    return ControlContext(plant=sc.vehicle.plant(), G=np.asarray(sc.thrusters.G, float),
+                          theta_max=sc.thrusters.theta_max_array(),
+                          sample_time=sc.simulation.sample_time, k1=k.k1, k3=k.k3, k5=k.k5,
+                          cos_guard=k.cos_guard, error_limits=tuple(k.error_limits),
+                          rotation_law=k.law == "rotation")
+
+
+def compile_scenario(sc: Scenario, controller: str | Controller | None = None,
+                     variant: str | None = None, record_scenario: bool = True) -> SimulationInputs:
+    """Scenario -> :class:`SimulationInputs`: the tables and the controller.
+
+    ``controller`` is a registered name (default: the scenario's) or any object satisfying the
+    controller protocol; a name is checked with the scenario exactly as ``marine-ftc check``
+    does (:func:`~marine_ftc.config.check_scenario`). ``record_scenario`` stores the scenario
+    as TOML in the dataset's attributes (about 5 ms; campaigns, which keep the varied
+    parameters themselves, switch it off).
+    """
+    variant_name = None
+    if controller is None or isinstance(controller, str):
+        name = controller or sc.controller.name
+        variant_name = variant if variant is not None else sc.controller.variant
+        check_scenario(sc, name, variant_name)
+        ctrl = build_controller(name, sc.controller, control_context(sc), variant_name)
+    else:
+        ctrl = controller
+    tables = compile_tables(sc)
+    meta = {"scenario_name": sc.name, "scenario_toml": to_toml(sc) if record_scenario else "",
+            "seed": sc.simulation.seed, "controller_variant": variant_name or "",
+            "marine_ftc_version": __version__}
+    fields = {f: getattr(tables, f) for f in RunTables.__dataclass_fields__}
+    return SimulationInputs(**fields, controller=ctrl, meta=meta)

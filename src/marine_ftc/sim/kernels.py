@@ -1,0 +1,217 @@
+"""The compiled loop: RK4 plant with a sampled, zero-order-hold controller (numba).
+
+Per control tick ``j`` (``t_j = j * sample_time``), in the order data flows::
+
+    measurement x(t_j) -> controller (reference row j) -> command, held for the tick
+    -> saturation -> fault model (Eq. 13) -> plant, ``sample_time / dt`` RK4 steps with the
+    current (Eq. 1/14)
+
+Faults and the held noise sample are evaluated once per plant step (they change only on step
+boundaries); the sinusoidal part of the current at each RK4 stage. Kernel inputs travel in
+small named bundles (:class:`Plant`, :class:`~marine_ftc.faults.FaultTables`,
+:class:`~marine_ftc.disturbance.CurrentTables`, :class:`PlantWork`, :class:`TickLog`,
+:class:`RunLogs`); integrals of |U| and U^2 are accumulated exactly at plant rate.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from marine_ftc.controllers.dispatch import controller_step
+from marine_ftc.disturbance import CurrentTables, current_start, current_step
+from marine_ftc.faults import FaultTables, apply_faults, fault_state
+from marine_ftc.thrusters import generalized_force, saturate
+from marine_ftc.vehicle import plant_derivative
+
+#: divergence codes returned by :func:`run_loop`: 1..6 a state component, then these
+DIV_COMMAND = 7
+DIV_UNKNOWN_CONTROLLER = 8
+DIV_DIAG0 = 9  # + index of the diagnostic
+
+
+class Plant(NamedTuple):
+    """The true vehicle: hydrodynamic parameters (``PLANT_FIELDS`` order), G (3 x n) and the
+    thrust limits theta_max (n,)."""
+
+    params: np.ndarray
+    G: np.ndarray
+    theta_max: np.ndarray
+
+
+class PlantWork(NamedTuple):
+    """Scratch the plant kernel keeps between ticks: fault state and applied thrust (n,),
+    the current (3,)."""
+
+    zeta: np.ndarray
+    chi: np.ndarray
+    theta_s: np.ndarray
+    U: np.ndarray
+    d: np.ndarray
+
+
+class TickLog(NamedTuple):
+    """What one tick records: applied thrust, current and fault state at the sample instant,
+    and the integrals of |U| (N s) and U^2 (N^2 s) over the tick."""
+
+    U: np.ndarray
+    d: np.ndarray
+    zeta: np.ndarray
+    chi: np.ndarray
+    theta_s: np.ndarray
+    abs_integral: np.ndarray
+    sq_integral: np.ndarray
+
+
+class RunLogs(NamedTuple):
+    """Preallocated logs of a run, one row per tick."""
+
+    x: np.ndarray  # (N, 6)
+    command_raw: np.ndarray  # (N, n)
+    U: np.ndarray  # (N, n)
+    zeta: np.ndarray
+    chi: np.ndarray
+    theta_s: np.ndarray
+    d: np.ndarray  # (N, 3)
+    diag: np.ndarray  # (N, n_diag)
+    abs_integral: np.ndarray  # (N, n)
+    sq_integral: np.ndarray  # (N, n)
+
+
+def plant_work(n: int) -> PlantWork:
+    return PlantWork(np.ones(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(3))
+
+
+def run_logs(n_ticks: int, n: int, n_diag: int) -> RunLogs:
+    def z(m):
+        return np.zeros((n_ticks, m))
+
+    return RunLogs(z(6), z(n), z(n), z(n), z(n), z(n), z(3), z(n_diag), z(n), z(n))
+
+
+@njit(cache=True)
+def tick_log(logs: RunLogs, j: int) -> TickLog:
+    """Row ``j`` of the run logs, as the plant kernel writes it."""
+    return TickLog(logs.U[j], logs.d[j], logs.zeta[j], logs.chi[j], logs.theta_s[j],
+                   logs.abs_integral[j], logs.sq_integral[j])
+
+
+@njit(cache=True)
+def rk4_step(x, tau, d, d_mid, d_end, params, dt, f, k1, k2, k3, k4, xs) -> None:
+    """One classical RK4 step of Eq. 1 with tau held and d at the start, middle and end."""
+    plant_derivative(x, tau, d, params, f, k1)
+    for a in range(6):
+        xs[a] = x[a] + 0.5 * dt * k1[a]
+    plant_derivative(xs, tau, d_mid, params, f, k2)
+    for a in range(6):
+        xs[a] = x[a] + 0.5 * dt * k2[a]
+    plant_derivative(xs, tau, d_mid, params, f, k3)
+    for a in range(6):
+        xs[a] = x[a] + dt * k3[a]
+    plant_derivative(xs, tau, d_end, params, f, k4)
+    for a in range(6):
+        x[a] += dt / 6.0 * (k1[a] + 2.0 * k2[a] + 2.0 * k3[a] + k4[a])
+
+
+@njit(cache=True)
+def advance(x: np.ndarray, cmd: np.ndarray, k0: int, n_sub: int, dt: float, plant: Plant,
+            faults: FaultTables, current: CurrentTables, work: PlantWork, log: TickLog) -> None:
+    """Integrate ``n_sub`` RK4 steps from plant step ``k0`` with ``cmd`` held; mutates ``x``.
+
+    ``log`` receives the applied thrust, current and fault state of the first step (the
+    sample instant) and the integrals of |U| and U^2 over the interval.
+    """
+    n = cmd.shape[0]
+    sat = np.empty(n)
+    saturate(cmd, plant.theta_max, sat)
+    for i in range(n):
+        log.abs_integral[i] = 0.0
+        log.sq_integral[i] = 0.0
+    tau = np.empty(3)
+    f = np.empty(3)
+    k1 = np.empty(6)
+    k2 = np.empty(6)
+    k3 = np.empty(6)
+    k4 = np.empty(6)
+    xs = np.empty(6)
+    d_mid = np.empty(3)
+    d_end = np.empty(3)
+    sn = np.empty(3)
+    cs = np.empty(3)
+    rot_c = np.empty(3)
+    rot_s = np.empty(3)
+    current_start(k0 * dt, dt, current, sn, cs, rot_c, rot_s)
+    zeta, chi, theta_s, U, d = work.zeta, work.chi, work.theta_s, work.U, work.d
+    for m in range(n_sub):
+        k = k0 + m
+        fault_state(k, dt, faults, zeta, chi, theta_s)
+        apply_faults(sat, zeta, chi, theta_s, U)
+        generalized_force(plant.G, U, tau)
+        for i in range(n):
+            log.abs_integral[i] += abs(U[i]) * dt
+            log.sq_integral[i] += U[i] * U[i] * dt
+        current_step(k, current, sn, cs, rot_c, rot_s, d, d_mid, d_end)
+        if m == 0:
+            for i in range(n):
+                log.U[i] = U[i]
+                log.zeta[i] = zeta[i]
+                log.chi[i] = chi[i]
+                log.theta_s[i] = theta_s[i]
+            for a in range(3):
+                log.d[a] = d[a]
+        rk4_step(x, tau, d, d_mid, d_end, plant.params, dt, f, k1, k2, k3, k4, xs)
+
+
+@njit(cache=True)
+def check_state(x: np.ndarray, bounds: np.ndarray) -> int:
+    """0 if the state is finite and within ``bounds`` (6,), else 1 + index of the culprit."""
+    for a in range(6):
+        if not np.isfinite(x[a]) or abs(x[a]) > bounds[a]:
+            return a + 1
+    return 0
+
+
+@njit(cache=True)
+def check_output(cmd: np.ndarray, diag: np.ndarray, n_diag: int) -> int:
+    """0 if the controller's command and diagnostics are finite, else a divergence code."""
+    for i in range(cmd.shape[0]):
+        if not np.isfinite(cmd[i]):
+            return DIV_COMMAND
+    for q in range(n_diag):
+        if not np.isfinite(diag[q]):
+            return DIV_DIAG0 + q
+    return 0
+
+
+@njit(cache=True)
+def run_loop(kind: int, params: np.ndarray, state: np.ndarray, x: np.ndarray, dt: float,
+             n_sub: int, n_ticks: int, ref_tab: np.ndarray, plant: Plant, faults: FaultTables,
+             current: CurrentTables, bounds: np.ndarray, logs: RunLogs):
+    """The compiled loop over a compiled controller. Returns (ticks completed, divergence code
+    or 0)."""
+    n = plant.theta_max.shape[0]
+    ts = n_sub * dt
+    n_diag = logs.diag.shape[1]
+    cmd = np.zeros(n)
+    diag = np.zeros(max(n_diag, 1))
+    work = PlantWork(np.ones(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(3))
+    for j in range(n_ticks):
+        t = j * ts
+        for a in range(6):
+            logs.x[j, a] = x[a]
+        if controller_step(kind, params, state, t, x, ref_tab[j], cmd, diag) != 0:
+            return j + 1, DIV_UNKNOWN_CONTROLLER
+        for i in range(n):
+            logs.command_raw[j, i] = cmd[i]
+        for q in range(n_diag):
+            logs.diag[j, q] = diag[q]
+        code = check_output(cmd, diag, n_diag)
+        if code != 0:
+            return j + 1, code
+        advance(x, cmd, j * n_sub, n_sub, dt, plant, faults, current, work, tick_log(logs, j))
+        code = check_state(x, bounds)
+        if code != 0:
+            return j + 1, code
+    return n_ticks, 0

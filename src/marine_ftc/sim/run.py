@@ -1,0 +1,145 @@
+"""Running compiled inputs: the compiled loop for compiled controllers, a Python loop over the
+same plant kernel for any other object satisfying the controller protocol; the result."""
+
+from __future__ import annotations
+
+import time as _time
+from dataclasses import dataclass
+
+import numpy as np
+import xarray as xr
+
+from marine_ftc.config.scenario import Scenario
+from marine_ftc.controllers.base import CompiledController, Controller, check_controller
+from marine_ftc.controllers.dispatch import KINDS
+from marine_ftc.errors import DivergenceError
+from marine_ftc.metrics import compute_metrics
+from marine_ftc.sim.dataset import build_dataset
+from marine_ftc.sim.inputs import SimulationInputs, compile_scenario
+from marine_ftc.sim.kernels import (
+    DIV_COMMAND,
+    DIV_DIAG0,
+    DIV_UNKNOWN_CONTROLLER,
+    RunLogs,
+    advance,
+    check_state,
+    plant_work,
+    run_logs,
+    run_loop,
+    tick_log,
+)
+from marine_ftc.vehicle import STATE_NAMES
+
+
+@dataclass
+class SimulationResult:
+    """A run's signals (``dataset``), its metrics and how it ended."""
+
+    dataset: xr.Dataset
+    diverged: bool
+    divergence_time: float | None
+    divergence_signal: str | None
+    wall_time_s: float
+    final_state: np.ndarray
+    transient: float = 10.0
+    _metrics: dict | None = None
+
+    @property
+    def metrics(self) -> dict:
+        if self._metrics is None:
+            self._metrics = compute_metrics(self.dataset, transient=self.transient)
+            self._metrics["diverged"] = self.diverged
+            self._metrics["divergence_time"] = self.divergence_time
+            self._metrics["divergence_signal"] = self.divergence_signal
+            self._metrics["wall_time_s"] = self.wall_time_s
+        return self._metrics
+
+    def to_netcdf(self, path) -> None:
+        self.dataset.to_netcdf(path, engine="netcdf4")
+
+
+def signal_name(code: int, diag_names) -> str:
+    """The signal a divergence code of :func:`~marine_ftc.sim.kernels.run_loop` names."""
+    if 1 <= code <= 6:
+        return STATE_NAMES[code - 1]
+    if code == DIV_COMMAND:
+        return "command"
+    if code == DIV_UNKNOWN_CONTROLLER:
+        return "controller kind"
+    q = code - DIV_DIAG0
+    return f"controller.{diag_names[q]}" if 0 <= q < len(diag_names) else f"code {code}"
+
+
+def run_inputs(inp: SimulationInputs, progress=None) -> SimulationResult:
+    """Run compiled inputs; ``progress(done_fraction)`` is called by the Python loop only."""
+    ctrl = inp.controller
+    n = inp.theta_max.shape[0]
+    logs = run_logs(inp.n_ticks, n, len(ctrl.diagnostic_names))
+    x = inp.x0.astype(np.float64).copy()
+    ctrl.reset()
+    t0 = _time.perf_counter()
+    if isinstance(ctrl, CompiledController):
+        if ctrl.kind not in KINDS:
+            raise TypeError(f"{type(ctrl).__name__}.kind = {ctrl.kind} is not a kind the compiled "
+                            f"loop dispatches (known: {KINDS}); add it to controllers/dispatch.py")
+        done, code = run_loop(ctrl.kind, ctrl.params, ctrl.state, x, inp.dt, inp.n_sub, inp.n_ticks,
+                              inp.ref_tab, inp.plant_bundle, inp.faults, inp.dist, inp.bounds, logs)
+    else:
+        check_controller(ctrl, n)
+        done, code = _python_loop(inp, ctrl, x, logs, progress)
+    wall = _time.perf_counter() - t0
+    ds = build_dataset(inp, logs, done)
+    diverged = code != 0
+    sig = signal_name(code, ctrl.diagnostic_names) if diverged else None
+    # a bad command or diagnostic is caught at its sample, before the plant moves; a bad state
+    # at the end of the tick that produced it
+    last = done - 1 if code >= DIV_COMMAND else done
+    tdiv = last * inp.n_sub * inp.dt if diverged else None
+    ds.attrs.update(diverged=int(diverged), divergence_time=tdiv if tdiv is not None else -1.0,
+                    divergence_signal=sig or "")
+    return SimulationResult(ds, diverged, tdiv, sig, wall, x.copy(), inp.transient)
+
+
+def _python_loop(inp: SimulationInputs, ctrl: Controller, x: np.ndarray, logs: RunLogs, progress):
+    work = plant_work(inp.theta_max.shape[0])
+    plant = inp.plant_bundle
+    ts = inp.n_sub * inp.dt
+    N = inp.n_ticks
+    for j in range(N):
+        logs.x[j] = x
+        cmd, diag = ctrl.step(j * ts, x.copy(), inp.ref_tab[j])
+        cmd = np.asarray(cmd, dtype=np.float64)
+        logs.command_raw[j] = cmd
+        logs.diag[j] = diag
+        if not np.all(np.isfinite(cmd)):
+            return j + 1, DIV_COMMAND
+        bad = np.flatnonzero(~np.isfinite(np.asarray(diag, dtype=float)))
+        if bad.size:
+            return j + 1, DIV_DIAG0 + int(bad[0])
+        advance(x, cmd, j * inp.n_sub, inp.n_sub, inp.dt, plant, inp.faults, inp.dist, work,
+                tick_log(logs, j))
+        code = check_state(x, inp.bounds)
+        if code:
+            return j + 1, code
+        if progress is not None and j % 500 == 0:
+            progress(j / N)
+    return N, 0
+
+
+def simulate(scenario: Scenario, controller: str | Controller | None = None, *,
+             variant: str | None = None, raise_on_divergence: bool = False, progress=None,
+             record_scenario: bool = True) -> SimulationResult:
+    """Simulate a :class:`~marine_ftc.config.Scenario`.
+
+    ``controller`` is a registered controller name (default: the scenario's), or any object
+    satisfying the controller protocol.  ``variant`` selects a controller variant
+    (e.g. ``"printed"`` or ``"repaired"`` for PEFC).  With ``raise_on_divergence`` a diverged
+    run raises :class:`DivergenceError` carrying the partial result.  ``record_scenario=False``
+    leaves the scenario TOML out of the dataset's attributes (it costs ~5 ms a run).
+    """
+    inp = compile_scenario(scenario, controller=controller, variant=variant,
+                           record_scenario=record_scenario)
+    res = run_inputs(inp, progress=progress)
+    if res.diverged and raise_on_divergence:
+        raise DivergenceError(res.divergence_time, res.divergence_signal, res)
+    return res
