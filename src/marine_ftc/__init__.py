@@ -11,9 +11,8 @@ The public API, in the order data flows (see ``docs/architecture.md``):
 - :mod:`marine_ftc.metrics` -- the KPI registry.
 """
 
+from marine_ftc._version import __version__
 from marine_ftc.errors import ConfigError, DivergenceError, MarineFTCError
-
-__version__ = "0.1.0"
 
 __all__ = ["ConfigError", "DivergenceError", "MarineFTCError", "__version__"]
 

@@ -11,6 +11,7 @@ from typing import Annotated
 
 import typer
 
+from marine_ftc.cli_common import fail
 from marine_ftc.errors import ConfigError, MarineFTCError
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
@@ -20,13 +21,6 @@ app.add_typer(scenario_app, name="scenario")
 from marine_ftc.cli_campaign import campaign_app  # noqa: E402  (the campaign sub-app, issue 4)
 
 app.add_typer(campaign_app, name="campaign")
-
-
-def _fail(exc: MarineFTCError) -> None:
-    lines = exc.lines
-    for line in lines:
-        typer.echo(f"error: {line}", err=True)
-    raise typer.Exit(exc.exit_code)
 
 
 def _console():
@@ -52,29 +46,34 @@ def scenario_export(name: str) -> None:
     try:
         typer.echo(to_toml(builtin_scenario(name)), nl=False)
     except ConfigError as exc:
-        _fail(exc)
+        fail(exc)
 
 
 @app.command()
-def check(file: Path) -> None:
-    """Validate a scenario file; print one line per problem and exit 2 if it is invalid."""
+def check(
+    file: Annotated[Path, typer.Argument(help="a scenario TOML file or a built-in name")],
+    controller: Annotated[str | None, typer.Option(help="check for this controller (default: the scenario's)")] = None,
+    variant: Annotated[str | None, typer.Option(help="controller variant, e.g. printed|repaired for pefc")] = None,
+) -> None:
+    """Validate a scenario as `run` would (controller gains included); print one line per problem
+    and exit 2 if it is invalid."""
     from marine_ftc.config import load_scenario
 
     try:
-        sc = load_scenario(file)
+        sc = load_scenario(file, controller, variant)
     except ConfigError as exc:
-        _fail(exc)
+        fail(exc)
     typer.echo(f"ok: scenario '{sc.name}', {len(sc.thrusters.G[0])} thrusters, "
-               f"{len(sc.faults)} faults, {sc.simulation.duration:g} s, controller {sc.controller.name}")
+               f"{len(sc.faults)} faults, {sc.simulation.duration:g} s, controller {controller or sc.controller.name}")
 
 
 @app.command("controllers")
 def controllers_cmd() -> None:
     """List the registered controllers."""
-    from marine_ftc.controllers import REGISTRY, controller_names
+    from marine_ftc.config.controllers import CATALOGUE
 
-    for name in controller_names():
-        typer.echo(f"{name:10s} {REGISTRY[name][2]}")
+    for name in sorted(CATALOGUE):
+        typer.echo(f"{name:10s} {CATALOGUE[name].doc}")
 
 
 @app.command("metrics")
@@ -133,12 +132,12 @@ def run(
     from marine_ftc.config import load_scenario
 
     try:
-        sc = load_scenario(scenario)
+        sc = load_scenario(scenario, controller, variant)
         if seed is not None:
             sc = sc.model_copy(update={"simulation": sc.simulation.model_copy(update={"seed": seed})})
         res = _run_with_progress(sc, controller, variant)
     except MarineFTCError as exc:
-        _fail(exc)
+        fail(exc)
     name = res.dataset.attrs["controller"]
     title = f"{sc.name} / {name}" + (f" ({res.dataset.attrs.get('controller_variant')})"
                                       if res.dataset.attrs.get("controller_variant") else "")
@@ -197,7 +196,7 @@ def reproduce(
     names = [c.strip() for c in controllers.split(",") if c.strip()]
     unknown = [c for c in names if c not in controller_names()]
     if unknown:
-        _fail(ConfigError("--controllers", f"unknown controller(s) {', '.join(unknown)} "
+        fail(ConfigError("--controllers", f"unknown controller(s) {', '.join(unknown)} "
                           f"(known: {', '.join(controller_names())})"))
     total = seeds * (len(names) + 1)
     with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
@@ -207,7 +206,7 @@ def reproduce(
             result = run_study(out, seeds=seeds, controllers=names,
                                progress=lambda k, d: prog.update(task, advance=k, description=d))
         except MarineFTCError as exc:
-            _fail(exc)
+            fail(exc)
     typer.echo((out / "table2.md").read_text())
     typer.echo(f"wrote {out}/metrics.json, table2.md, report.md and fig05-fig12 "
                f"in {result['wall_time_s']:.1f} s")

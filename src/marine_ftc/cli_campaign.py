@@ -15,6 +15,7 @@ from typing import Annotated
 import typer
 from typer.core import TyperGroup
 
+from marine_ftc.cli_common import fail
 from marine_ftc.errors import MarineFTCError
 
 
@@ -35,12 +36,6 @@ campaign_app = typer.Typer(
     "[--workers N] [--scheduler ADDRESS] [--resume] [--runs N]`, `campaign example`, "
     "`campaign compare DIR`.",
 )
-
-
-def _fail(exc: MarineFTCError) -> None:
-    for line in exc.lines:
-        typer.echo(f"error: {line}", err=True)
-    raise typer.Exit(exc.exit_code)
 
 
 def _sigterm_as_interrupt(signum, frame):
@@ -103,7 +98,7 @@ def run_cmd(
             camp, out, workers=workers, scheduler=scheduler, resume=resume, progress=progress
         )
     except MarineFTCError as exc:
-        _fail(exc)
+        fail(exc)
     except OSError as exc:  # e.g. DIR not writable
         typer.echo(f"error: {exc}", err=True)
         raise typer.Exit(1) from None
@@ -159,7 +154,7 @@ def compare_cmd(
             raise ConfigError(str(directory), "no finished runs yet")
         df = store.consolidate()
     except MarineFTCError as exc:
-        _fail(exc)
+        fail(exc)
     n_expected = camp.n_runs * len(camp.controllers)
     summary = summarize(df, camp, complete=len(df) >= n_expected)
     console().print(compare_table(summary))

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from marine_ftc import __version__
+from marine_ftc._version import __version__
 from marine_ftc.config.checks import check_scenario, check_semantics
 from marine_ftc.config.scenario import Scenario
 from marine_ftc.config.toml_io import to_toml
