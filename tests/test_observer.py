@@ -43,9 +43,19 @@ def run_differentiator(step, h, T, L=L_D):
     return t, z1
 
 
-def test_levant_gains_satisfy_the_signal_bound():
-    # Lemma 1 needs L >= sup |f''|; the test signal has |f''| <= 1 + 0.5 * 1.3^2 = 1.845
-    assert L_D >= 1.845
+def test_levant_needs_l_above_the_second_derivative_bound():
+    """Lemma 1's condition, shown on the signal itself: its |f''| stays below L_D (measured, not
+    assumed), and a differentiator whose L is below sup |f''| loses the derivative."""
+    t = np.linspace(0.0, 60.0, 600_001)
+    h = t[1] - t[0]
+    f2 = np.diff(signal(t), 2) / h**2
+    assert np.abs(f2).max() <= L_D
+    errs = []
+    for L in (L_D, 0.2 * np.abs(f2).max()):
+        tt, z1 = run_differentiator(levant_step_implicit, TS, 12.0, L=L)
+        errs.append(np.abs(z1 - dsignal(tt))[tt >= 3.0].max())
+    assert errs[0] <= 0.01  # L above the bound: tracks (see the implicit test below)
+    assert errs[1] >= 10 * errs[0]  # L below it: the differentiator cannot follow f'
 
 
 @pytest.mark.parametrize("h, bound", [(1e-3, 0.02), (2e-4, 0.004)])

@@ -11,8 +11,12 @@ The public API, in the order data flows (see ``docs/architecture.md``):
 - :mod:`marine_ftc.metrics` -- the KPI registry.
 """
 
+from marine_ftc import _numba_cache
 from marine_ftc._version import __version__
 from marine_ftc.errors import ConfigError, DivergenceError, MarineFTCError
+
+#: numba's cache for this version of the source (None: the user's NUMBA_CACHE_DIR, or none)
+NUMBA_CACHE = _numba_cache.configure()
 
 __all__ = ["ConfigError", "DivergenceError", "MarineFTCError", "__version__"]
 
