@@ -40,7 +40,7 @@ def build(controller: str, runs: int, duration: float):
 
 
 def measure(camp, workers: int) -> dict:
-    from marine_ftc.campaign_exec import run_campaign
+    from marine_ftc.campaign import run_campaign
 
     out = Path(tempfile.mkdtemp(prefix="bench-campaign-"))
     try:

@@ -22,13 +22,16 @@ from typer.testing import CliRunner
 from marine_ftc.campaign import (
     EXAMPLE,
     CampaignPlan,
+    RunStore,
     check_controllers,
+    comparable,
     load_campaign,
+    make_chunks,
+    run_campaign,
     validate_campaign,
     warm_up_kernels,
+    wilson_interval,
 )
-from marine_ftc.campaign_exec import RunStore, comparable, make_chunks, run_campaign
-from marine_ftc.campaign_report import wilson_interval
 from marine_ftc.cli import app
 from marine_ftc.errors import ConfigError
 

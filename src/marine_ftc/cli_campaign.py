@@ -71,9 +71,7 @@ def run_cmd(
 ) -> None:
     """Run a campaign: DIR/runs.parquet (one row per run and controller), DIR/summary.json,
     DIR/summary.md and plots."""
-    from marine_ftc.campaign import load_campaign
-    from marine_ftc.campaign_exec import run_campaign
-    from marine_ftc.campaign_report import compare_table, console
+    from marine_ftc.campaign import compare_table, console, load_campaign, run_campaign
 
     if workers is not None and workers < 0:
         typer.echo("error: --workers: must be >= 0", err=True)
@@ -148,8 +146,7 @@ def compare_cmd(
     directory: Annotated[Path, typer.Argument(help="a campaign's output directory")],
 ) -> None:
     """Print the per-controller table of a campaign directory (finished or not)."""
-    from marine_ftc.campaign_exec import RunStore
-    from marine_ftc.campaign_report import compare_table, console, summarize
+    from marine_ftc.campaign import RunStore, compare_table, console, summarize
     from marine_ftc.errors import ConfigError
 
     try:

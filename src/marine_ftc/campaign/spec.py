@@ -1,0 +1,352 @@
+"""The campaign file as a validated, frozen model: :class:`Campaign` and its parts.
+
+A campaign is a base scenario plus what varies: random draws (Monte Carlo, :class:`Draw` and
+:class:`FaultDraws`) and grids (sweeps), compared over a list of controllers
+(:class:`ControllerSpec`).  This module checks the file's own content; :func:`resolve_base`
+turns its ``base`` into a validated scenario dict and :func:`check_controllers` checks the
+controller names against the registry.  Whether the draws make valid scenarios is the plan's
+check (:meth:`marine_ftc.campaign.plan.CampaignPlan.check`, run by
+:func:`marine_ftc.campaign.load.validate_campaign`).  See ``docs/campaigns.md``.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import json
+import math
+from importlib import resources
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from marine_ftc.campaign.paths import _flatten, parse_path
+from marine_ftc.controllers import controller_names
+from marine_ftc.errors import ConfigError
+from marine_ftc.faults import FAULT_KINDS
+from marine_ftc.scenario import (
+    BUILTINS,
+    _pydantic_lines,
+    builtin_scenario,
+    load_scenario,
+    validate_scenario,
+)
+
+_cfg = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+#: the commented example campaign (``marine-ftc campaign example``), shipped as ``example.toml``
+EXAMPLE: str = resources.files(__package__).joinpath("example.toml").read_text(encoding="utf-8")
+
+
+class ControllerSpec(BaseModel):
+    """One controller to compare: a registered name, an optional variant and a label."""
+
+    model_config = _cfg
+    name: str = Field(description="one of `marine-ftc controllers`")
+    variant: str | None = Field(
+        default=None, description="controller variant, e.g. printed|repaired"
+    )
+    label: str | None = Field(
+        default=None, description="name in the results (default: name or name:variant)"
+    )
+
+    @property
+    def key(self) -> str:
+        if self.label:
+            return self.label
+        return self.name if self.variant is None else f"{self.name}:{self.variant}"
+
+
+class FaultDraws(BaseModel):
+    """Random thruster faults (Table 1): one kind per thruster, then its parameters.
+
+    Every thruster listed draws a kind (weighted) and, whatever the kind, the same set of
+    uniform numbers (onset, zeta, bias, hold), so changing the weights changes only the kinds.
+    """
+
+    model_config = _cfg
+    thrusters: list[int] | None = Field(default=None, description="1-based; default: all")
+    kinds: list[Literal[FAULT_KINDS]] = Field(
+        default=list(FAULT_KINDS), min_length=1, description="Table 1 modes drawn from"
+    )
+    weights: list[float] | None = Field(default=None, description="relative weight of each kind")
+    max_faulty: int | None = Field(
+        default=None, ge=0, description="at most this many faulty thrusters"
+    )
+    onset: tuple[float, float] = Field(default=(0.0, 0.0), description="s, uniform")
+    zeta: tuple[float, float] = Field(
+        default=(0.1, 0.9), description="loss_of_effectiveness: remaining share"
+    )
+    stuck_bias: tuple[float, float] = Field(
+        default=(-100.0, 100.0), description="stuck: theta_s, N"
+    )
+    poor_contact_hold: tuple[float, float] = Field(
+        default=(1.0, 1.0), description="poor_contact: s between redraws"
+    )
+    poor_contact_zeta: tuple[float, float] = Field(
+        default=(0.0, 1.0), description="poor_contact: zeta ~ U(lo, hi) (fixed range)"
+    )
+    keep_base_faults: bool = Field(
+        default=False, description="add to the base's faults instead of replacing them"
+    )
+
+    @model_validator(mode="after")
+    def _ranges(self):
+        for name in ("onset", "zeta", "stuck_bias", "poor_contact_hold", "poor_contact_zeta"):
+            lo, hi = getattr(self, name)
+            if hi < lo:
+                raise _FieldError(name, f"upper bound {hi} is below lower bound {lo}")
+        if self.onset[0] < 0:
+            raise _FieldError("onset", "must be >= 0 s")
+        if not (0.0 < self.zeta[0] and self.zeta[1] < 1.0):
+            raise _FieldError("zeta", "must lie strictly between 0 and 1 (Table 1: 0 < zeta < 1)")
+        if not (0.0 <= self.poor_contact_zeta[0] and self.poor_contact_zeta[1] <= 1.0):
+            raise _FieldError("poor_contact_zeta", "must lie within [0, 1]")
+        if self.poor_contact_hold[0] <= 0:
+            raise _FieldError("poor_contact_hold", "must be > 0 s")
+        if self.weights is not None:
+            if len(self.weights) != len(self.kinds):
+                raise _FieldError(
+                    "weights", f"has {len(self.weights)} entries for {len(self.kinds)} kinds"
+                )
+            if any(w < 0 for w in self.weights) or sum(self.weights) <= 0:
+                raise _FieldError("weights", "must be >= 0 with a positive sum")
+        if len(set(self.kinds)) != len(self.kinds):
+            raise _FieldError("kinds", "lists a kind twice")
+        if self.thrusters is not None:
+            if not self.thrusters:
+                raise _FieldError("thrusters", "is empty")
+            if len(set(self.thrusters)) != len(self.thrusters) or min(self.thrusters) < 1:
+                raise _FieldError("thrusters", "must be distinct thruster numbers >= 1")
+        return self
+
+
+class Draw(BaseModel):
+    """A random parameter: a dotted path into the scenario and a distribution.
+
+    ``uniform(low, high)``, ``loguniform(low, high)``, ``normal(mean, std)``,
+    ``integers(low, high)`` (both inclusive) or ``choice(values)``.  A scalar drawn for a list
+    (e.g. ``disturbance.amplitude``) is used for every element; index one with ``path[k]``.
+    """
+
+    model_config = _cfg
+    path: str
+    dist: Literal["uniform", "loguniform", "normal", "integers", "choice"]
+    low: float | None = None
+    high: float | None = None
+    mean: float | None = None
+    std: float | None = None
+    values: list[Any] | None = None
+
+    @model_validator(mode="after")
+    def _params(self):
+        need = {
+            "uniform": ("low", "high"),
+            "loguniform": ("low", "high"),
+            "integers": ("low", "high"),
+            "normal": ("mean", "std"),
+            "choice": ("values",),
+        }[self.dist]
+        for name in ("low", "high", "mean", "std", "values"):
+            v = getattr(self, name)
+            if name in need and v is None:
+                raise _FieldError(name, f"required by dist = '{self.dist}'")
+            if name not in need and v is not None:
+                raise _FieldError(name, f"not used by dist = '{self.dist}'")
+        if self.dist in ("uniform", "loguniform", "integers") and self.high < self.low:
+            raise _FieldError("high", f"{self.high} is below low = {self.low}")
+        if self.dist == "loguniform" and self.low <= 0:
+            raise _FieldError("low", "must be > 0 for a loguniform draw")
+        if self.dist == "integers" and (self.low != int(self.low) or self.high != int(self.high)):
+            raise _FieldError("low", "integers needs whole-number bounds")
+        if self.dist == "normal" and self.std < 0:
+            raise _FieldError("std", "must be >= 0")
+        if self.dist == "choice" and not self.values:
+            raise _FieldError("values", "is empty")
+        return self
+
+    def sample(self, rng: np.random.Generator):
+        if self.dist == "uniform":
+            return float(rng.uniform(self.low, self.high))
+        if self.dist == "loguniform":
+            return float(math.exp(rng.uniform(math.log(self.low), math.log(self.high))))
+        if self.dist == "normal":
+            return float(rng.normal(self.mean, self.std))
+        if self.dist == "integers":
+            return int(rng.integers(int(self.low), int(self.high), endpoint=True))
+        return copy.deepcopy(self.values[int(rng.integers(len(self.values)))])
+
+
+class _FieldError(ValueError):
+    """A model-validator problem attached to one field (reported as ``<loc>.<field>``)."""
+
+    def __init__(self, field: str, problem: str):
+        self.field = field
+        super().__init__(f"{field}: {problem}")
+
+
+class Campaign(BaseModel):
+    """A complete, validated campaign description (see ``docs/campaigns.md``)."""
+
+    model_config = _cfg
+    name: str = "campaign"
+    description: str = ""
+    base: Any = Field(
+        description="built-in scenario name, path to a scenario TOML, or an inline table"
+    )
+    seed: int = Field(ge=0, description="campaign seed; draw m uses SeedSequence([seed, m])")
+    runs: int = Field(ge=1, description="Monte Carlo draws (per grid point)")
+    controllers: list[ControllerSpec] = Field(min_length=1)
+    survival_threshold: float = Field(
+        gt=0, description="m: a bounded run survives if rms_position_error_steady is below it"
+    )
+    vary_noise_seed: bool = Field(default=True, description="draw simulation.seed per draw")
+    fixed: dict[str, Any] = Field(
+        default_factory=dict, description="dotted path -> value, every run"
+    )
+    faults: FaultDraws | None = None
+    draws: list[Draw] = Field(default_factory=list)
+    grid: dict[str, list[Any]] = Field(
+        default_factory=dict, description="dotted path -> values (product)"
+    )
+
+    @field_validator("base", mode="before")
+    @classmethod
+    def _base(cls, v):
+        if isinstance(v, str):
+            if not v:
+                raise ValueError("is empty")
+            return v
+        if isinstance(v, dict):
+            return v
+        raise ValueError(
+            "must be a built-in scenario name, a path to a scenario TOML file, "
+            "or an inline [base] table"
+        )
+
+    @field_validator("controllers", mode="before")
+    @classmethod
+    def _controllers(cls, v):
+        if isinstance(v, list):
+            return [{"name": x} if isinstance(x, str) else x for x in v]
+        return v
+
+    @field_validator("fixed", "grid", mode="before")
+    @classmethod
+    def _paths(cls, v):
+        return _flatten(v) if isinstance(v, dict) else v
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        keys = [c.key for c in self.controllers]
+        for j, k in enumerate(keys):
+            if keys.index(k) != j:
+                raise _FieldError(
+                    f"controllers[{j}]", f"'{k}' is listed twice (give a distinct label)"
+                )
+        for path, values in self.grid.items():
+            if not values:
+                raise _FieldError(f"grid.{path}", "has no values")
+        seen: dict[str, str] = {}
+        sources = (
+            [("fixed", p) for p in self.fixed]
+            + [("grid", p) for p in self.grid]
+            + [(f"draws[{j}].path", d.path) for j, d in enumerate(self.draws)]
+        )
+        for where, path in sources:
+            label = where if where.startswith("draws") else f"{where}.{path}"
+            try:
+                tokens = parse_path(path)
+            except ValueError as exc:
+                raise _FieldError(label, str(exc)) from None
+            if tokens[0] == "controller" and len(tokens) == 2 and tokens[1] in ("name", "variant"):
+                raise _FieldError(label, "is set by the campaign's controllers list")
+            if tokens == ["simulation", "seed"] and self.vary_noise_seed:
+                raise _FieldError(
+                    label,
+                    "is drawn per run (vary_noise_seed = true); set "
+                    "vary_noise_seed = false to control it",
+                )
+            if (
+                tokens[0] == "faults"
+                and self.faults is not None
+                and not self.faults.keep_base_faults
+            ):
+                raise _FieldError(label, "the [faults] draws replace the base's faults")
+            if path in seen:
+                raise _FieldError(label, f"is also set by {seen[path]}")
+            seen[path] = label
+        return self
+
+    @property
+    def n_grid(self) -> int:
+        return math.prod(len(v) for v in self.grid.values()) if self.grid else 1
+
+    @property
+    def n_runs(self) -> int:
+        return self.runs * self.n_grid
+
+    def controller(self, key: str) -> ControllerSpec:
+        for c in self.controllers:
+            if c.key == key:
+                return c
+        raise KeyError(key)
+
+    def identity(self) -> str:
+        """Hash of what decides each run's parameters and result (not runs, controllers,
+        threshold, name): a resumed campaign must have the same identity."""
+        d = self.model_dump(
+            mode="json",
+            exclude={"runs", "controllers", "survival_threshold", "name", "description"},
+        )
+        return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
+
+
+# ----------------------------------------------------------------------------- loading
+
+
+def _campaign_lines(exc: ValidationError) -> list[str]:
+    lines = []
+    for line, err in zip(_pydantic_lines(exc), exc.errors(), strict=True):
+        ctx_err = (err.get("ctx") or {}).get("error")
+        if isinstance(ctx_err, _FieldError):
+            loc, _, _ = line.partition(": ")
+            loc = "" if loc == "<top>" else loc
+            line = f"{loc + '.' if loc else ''}{ctx_err.field}: {str(ctx_err).partition(': ')[2]}"
+        lines.append(line)
+    return lines
+
+
+def resolve_base(base, root: Path | None = None) -> dict:
+    """Base scenario -> validated scenario dict (JSON-ready)."""
+    try:
+        if isinstance(base, dict):
+            sc = validate_scenario(base)
+        elif base in BUILTINS:
+            sc = builtin_scenario(base)
+        else:
+            p = Path(base)
+            if not p.is_absolute() and root is not None and (root / p).exists():
+                p = root / p
+            sc = load_scenario(p)
+    except ConfigError as exc:
+        lines = [
+            f"base.{ln}"
+            if isinstance(base, dict)
+            else (f"base: {ln}" if ln.startswith(str(base)) else f"base ({base}): {ln}")
+            for ln in exc.lines
+        ]
+        raise ConfigError.from_lines(lines) from None
+    return sc.model_dump(mode="json")
+
+
+def check_controllers(camp: Campaign) -> None:
+    """Every controller of the campaign is registered, else :class:`ConfigError`."""
+    known = controller_names()
+    for j, c in enumerate(camp.controllers):
+        if c.name not in known:
+            raise ConfigError(
+                f"controllers[{j}]", f"unknown controller '{c.name}' (known: {', '.join(known)})"
+            )
