@@ -17,7 +17,7 @@ import time
 import numpy as np
 
 from marine_ftc.campaign.plan import CampaignPlan, plan_from_spec
-from marine_ftc.errors import MarineFTCError
+from marine_ftc.errors import ConfigError, MarineFTCError
 from marine_ftc.metrics import REGISTRY
 from marine_ftc.scenario import builtin_scenario, validate_scenario
 from marine_ftc.simulate import simulate
@@ -103,7 +103,10 @@ def warm_up(spec: str) -> float:
             data["simulation"].update(duration=4 * st, transient=0.0)
             data["faults"] = [{"kind": "normal", "thruster": 1, "start": 0.0}]
             simulate(validate_scenario(data), controller=c.name, variant=c.variant)
-        except Exception:  # the real run reports it
+        except ConfigError:
+            # draw 0 of a valid campaign may still make an invalid scenario (a random draw out
+            # of range): run 0's own row records that error.  Anything else is a bug: it
+            # propagates.
             pass
     _READY_AT[spec] = time.time()
     return _READY_AT[spec]
