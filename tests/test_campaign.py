@@ -441,3 +441,88 @@ def test_run_errors_are_rows_not_crashes(tmp_path):
     assert np.isnan(bad["rms_position_error_steady"]).all()
     # chunks of 2 pairs = one draw: a chunk made only of failed runs still keeps its rows
     assert set(bad["run"]) in ({2, 3}, {4, 5}, {2, 3, 4, 5})
+
+
+def test_example_file_is_package_data_that_parses_and_validates():
+    from importlib import resources
+
+    text = resources.files("marine_ftc.campaign").joinpath("example.toml").read_text("utf-8")
+    assert text == EXAMPLE
+    camp = validate_campaign(tomllib.loads(text))
+    assert camp.name == "paper-monte-carlo" and camp.base["name"] == "paper"
+    assert [c.key for c in camp.controllers] == ["pefc", "pfc", "aofc"]
+
+
+def _checking_gains_of(monkeypatch, name: str, calls: list):
+    """validate_scenario, plus a stand-in gain check that fails for controller ``name``."""
+    import marine_ftc.campaign.plan as plan_mod
+
+    real = plan_mod.validate_scenario
+
+    def validate(data):
+        ctrl = data["controller"]
+        calls.append((ctrl["name"], ctrl["variant"]))
+        if ctrl["name"] == name:
+            raise ConfigError(f"controller.{name}.gamma", "has 3 entries for 4 thrusters")
+        return real(data)
+
+    monkeypatch.setattr(plan_mod, "validate_scenario", validate)
+
+
+def test_every_controller_is_checked_against_the_base_before_any_run(tmp_path, monkeypatch):
+    calls: list = []
+    _checking_gains_of(monkeypatch, "pefc", calls)
+    text = CAMPAIGN.replace(
+        'controllers = ["baseline"]',
+        'controllers = ["baseline", {{name = "pefc", variant = "printed", label = "printed"}}]',
+    ).format(runs=2)
+    with pytest.raises(ConfigError) as exc:
+        validate_campaign(tomllib.loads(text))
+    assert ("baseline", None) in calls and ("pefc", "printed") in calls
+    assert exc.value.lines == (
+        "controllers[1]: grid point 0 makes an invalid scenario: controller.pefc.gamma: "
+        "has 3 entries for 4 thrusters (controller 'printed')",
+    )
+    # a key of the campaign that sets the field is named first
+    fixed = text.replace("[fixed]\n", '[fixed]\n"controller.pefc.gamma" = [1.0, 2.0, 3.0]\n')
+    with pytest.raises(ConfigError) as exc:
+        validate_campaign(tomllib.loads(fixed))
+    assert exc.value.field == "fixed.controller.pefc.gamma"
+    assert "(controller 'printed')" in exc.value.lines[0]
+    # the CLI exits 2 before any run
+    p = tmp_path / "c.toml"
+    p.write_text(text)
+    r = CliRunner().invoke(app, ["campaign", str(p), "--out", str(tmp_path / "o"), "--workers", "0"])
+    assert r.exit_code == 2, r.output
+    assert r.output.startswith("error: controllers[1]: grid point 0 makes an invalid scenario")
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_problem_of_every_controller_is_not_put_on_one(monkeypatch):
+    text = CAMPAIGN.replace('controllers = ["baseline"]', 'controllers = ["baseline", "pefc"]')
+    text = text.replace('"simulation.transient" = 2.0', '"simulation.transient" = 20.0')
+    with pytest.raises(ConfigError) as exc:
+        validate_campaign(tomllib.loads(text.format(runs=2)))
+    assert exc.value.field == "fixed.simulation.transient"
+    assert "grid point 0 makes an invalid scenario: simulation.transient:" in exc.value.lines[0]
+    assert "(controller" not in exc.value.lines[0]
+
+
+@pytest.mark.xfail(
+    reason="needs marine_ftc.scenario.validate_scenario to check the named controller's gains "
+    "per thruster (being added apart); until then a wrong gain becomes an error row per run",
+    strict=False,
+)
+def test_a_wrong_gain_exits_2_before_any_run(tmp_path):
+    text = CAMPAIGN.replace('controllers = ["baseline"]', 'controllers = ["pefc"]').format(runs=2)
+    text = text.replace("[fixed]\n", '[fixed]\n"controller.pefc.gamma" = [10.0, 150.0, 20.0]\n')
+    p = tmp_path / "c.toml"
+    p.write_text(text)
+    r = CliRunner().invoke(app, ["campaign", str(p), "--out", str(tmp_path / "o"), "--workers", "0"])
+    assert r.exit_code == 2, r.output
+    first = r.output.splitlines()[0]
+    assert first.startswith("error: fixed.controller.pefc.gamma: grid point 0 makes an invalid")
+    assert "(controller 'pefc')" in first
+    assert not (tmp_path / "o" / "runs").exists()
+    # the same gains do not concern a campaign that does not run PEFC
+    validate_campaign(tomllib.loads(text.replace('controllers = ["pefc"]', 'controllers = ["baseline"]')))

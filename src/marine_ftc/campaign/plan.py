@@ -25,6 +25,7 @@ import numpy as np
 
 from marine_ftc.campaign.paths import _locate, parse_path, set_path
 from marine_ftc.campaign.spec import Campaign, resolve_base
+from marine_ftc.controllers import controller_names
 from marine_ftc.errors import ConfigError
 from marine_ftc.scenario import validate_scenario
 
@@ -193,7 +194,9 @@ class CampaignPlan:
     # -- validation of the plan itself
 
     def check(self) -> None:
-        """Paths exist, and draw 0 of every grid point (first 256) makes a valid scenario."""
+        """Paths exist, and draw 0 of every grid point (first 256) makes a valid scenario for
+        every controller of the campaign (its name and variant set, so the scenario check sees
+        that controller's gains), before any run starts."""
         camp = self.campaign
         n_thr = self.n_thrusters
         if camp.faults is not None:
@@ -220,12 +223,10 @@ class CampaignPlan:
                 _locate(self.base, parse_path(path))
             except KeyError as exc:
                 raise ConfigError(label, f"'{path}': {exc.args[0]}") from None
-        key = camp.controllers[0].key
         base_ctrl = self.base["controller"]
+        known = controller_names()
         for g in range(min(camp.n_grid, 256)):
-            data, _ = self.scenario_dict(g, key)
-            # controller names are checked against the registry apart (check_controllers)
-            data["controller"].update(name=base_ctrl["name"], variant=base_ctrl["variant"])
+            data, _ = self.scenario_dict(g, camp.controllers[0].key)
             where = f"grid point {g}" if camp.grid else "run 0"
             if camp.faults is not None:
                 dur = float(data["simulation"]["duration"])
@@ -235,15 +236,39 @@ class CampaignPlan:
                         f"upper bound {camp.faults.onset[1]} s is not "
                         f"before the end of the run ({dur:g} s, {where})",
                     )
-            try:
-                validate_scenario(data)
-            except ConfigError as exc:
-                lines = [
-                    f"{where} makes an invalid scenario: {ln}"
-                    for ln in exc.lines
-                ]
-                src = _source_of(exc.field, labels)
-                raise ConfigError.from_lines([f"{src}: {ln}" for ln in lines] if src else lines) from None
+            problems: dict[int, ConfigError] = {}
+            for j, c in enumerate(camp.controllers):
+                # a name not (yet) registered is reported by check_controllers; its scenario is
+                # checked with the base's controller, so the draws are checked all the same
+                ctrl = (c.name, c.variant) if c.name in known else (base_ctrl["name"], base_ctrl["variant"])
+                data["controller"].update(name=ctrl[0], variant=ctrl[1])
+                try:
+                    validate_scenario(data)
+                except ConfigError as exc:
+                    problems[j] = exc
+            if problems:
+                raise _invalid_scenario(where, problems, camp, labels)
+
+
+def _invalid_scenario(where: str, problems: dict[int, ConfigError], camp: Campaign, labels) -> ConfigError:
+    """The error of the first controller whose scenario is invalid at ``where``: each line
+    ``<campaign key>: <where> makes an invalid scenario: <field>: <problem>``.
+
+    The campaign key is the one that sets the field (``fixed.*``, ``grid.*``, ``draws[j].path``);
+    a problem that depends on the controller (in the scenario's ``[controller]`` table, or not
+    shared by every controller of the campaign) names the controller, and is
+    ``controllers[j]``'s when no other key sets the field."""
+    j, exc = next(iter(problems.items()))
+    depends = exc.field.split(".")[0].split("[")[0] == "controller" or any(
+        k not in problems or problems[k].lines != exc.lines for k in range(len(camp.controllers))
+    )
+    src = _source_of(exc.field, labels)
+    suffix = ""
+    if depends:
+        src = src or f"controllers[{j}]"
+        suffix = f" (controller '{camp.controllers[j].key}')"
+    lines = [f"{where} makes an invalid scenario: {ln}{suffix}" for ln in exc.lines]
+    return ConfigError.from_lines([f"{src}: {ln}" for ln in lines] if src else lines)
 
 
 def _source_of(field: str, labels) -> str | None:
