@@ -104,21 +104,14 @@ def metrics_table(metrics: dict, title: str):
 
 def write_run_outputs(res, out: Path, title: str) -> None:
     """run.nc, metrics.json and summary.png of one run into ``out``."""
-    from marine_ftc.plots import summary_figure
+    from marine_ftc.report.figures import summary_figure
+    from marine_ftc.report.formatting import json_default
 
     out.mkdir(parents=True, exist_ok=True)
     res.to_netcdf(out / "run.nc")
     (out / "metrics.json").write_text(json.dumps(res.metrics, indent=2, allow_nan=False,
-                                                 default=_json_default))
+                                                 default=json_default))
     summary_figure(res.dataset, out / "summary.png", title=title)
-
-
-def _json_default(o):
-    import numpy as np
-
-    if isinstance(o, np.generic):
-        return o.item()
-    raise TypeError(type(o))
 
 
 @app.command()

@@ -17,6 +17,7 @@ import pandas as pd
 
 from marine_ftc.campaign.plan import SEVERITY_BINS
 from marine_ftc.campaign.spec import Campaign
+from marine_ftc.report.formatting import fmt_number
 
 Z95 = 1.959963984540054
 #: metrics whose distributions are reported (those present in the table)
@@ -192,10 +193,6 @@ def _json_value(v):
     return v
 
 
-def _fmt(v, spec=".4g") -> str:
-    return "-" if v is None or (isinstance(v, float) and not math.isfinite(v)) else format(v, spec)
-
-
 def _pct(s: dict) -> str:
     if s["rate"] is None:
         return "-"
@@ -210,7 +207,7 @@ def controller_rows(summary: dict) -> list[list[str]]:
         dist = e["distributions"]
 
         def med(name, dist=dist):
-            return _fmt(dist.get(name, {}).get("q50"))
+            return fmt_number(dist.get(name, {}).get("q50"))
 
         s = e["survival"]
         rows.append(
@@ -282,9 +279,9 @@ def summary_markdown(summary: dict) -> str:
                     name,
                     st["unit"],
                     str(st["n"]),
-                    _fmt(st["mean"]),
-                    _fmt(st["std"]),
-                    *[_fmt(st[q]) for q in qs],
+                    fmt_number(st["mean"]),
+                    fmt_number(st["std"]),
+                    *[fmt_number(st[q]) for q in qs],
                 ]
             )
     lines += [*_md_table(header, rows), ""]
@@ -324,7 +321,7 @@ def summary_markdown(summary: dict) -> str:
                         str(gp["grid_point"]),
                         vals,
                         _pct(gp["survival"]),
-                        _fmt(gp["median_rms_position_error_steady"]),
+                        fmt_number(gp["median_rms_position_error_steady"]),
                     ]
                 )
         lines += [*_md_table(header, rows), ""]
