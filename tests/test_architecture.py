@@ -16,7 +16,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "marine_ftc"
 
 #: layer of each top-level module or subpackage; a module may import its own layer and below
 LAYERS = {
-    "_version": 0, "errors": 0,
+    "_version": 0, "_numba_cache": 0, "errors": 0, "formatting": 0,
     "config": 1,
     "vehicle": 2, "thrusters": 2, "faults": 2, "disturbance": 2, "reference": 2, "metrics": 2,
     "controllers": 3,

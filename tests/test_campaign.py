@@ -508,11 +508,6 @@ def test_a_problem_of_every_controller_is_not_put_on_one(monkeypatch):
     assert "(controller" not in exc.value.lines[0]
 
 
-@pytest.mark.xfail(
-    reason="needs marine_ftc.scenario.validate_scenario to check the named controller's gains "
-    "per thruster (being added apart); until then a wrong gain becomes an error row per run",
-    strict=False,
-)
 def test_a_wrong_gain_exits_2_before_any_run(tmp_path):
     text = CAMPAIGN.replace('controllers = ["baseline"]', 'controllers = ["pefc"]').format(runs=2)
     text = text.replace("[fixed]\n", '[fixed]\n"controller.pefc.gamma" = [10.0, 150.0, 20.0]\n')

@@ -15,7 +15,8 @@ from marine_ftc.simulate import simulate
 def _short(duration: float, transient: float):
     base = builtin_scenario("paper")
     return base.model_copy(update={"simulation": base.simulation.model_copy(
-        update={"duration": duration, "transient": transient})})
+        update={"duration": duration, "transient": transient}),
+        "faults": [f for f in base.faults if f.start < duration]})
 
 
 @pytest.fixture(scope="module")

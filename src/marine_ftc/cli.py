@@ -103,8 +103,8 @@ def metrics_table(metrics: dict, title: str):
 
 def write_run_outputs(res, out: Path, title: str) -> None:
     """run.nc, metrics.json and summary.png of one run into ``out``."""
+    from marine_ftc.formatting import json_default
     from marine_ftc.report.figures import summary_figure
-    from marine_ftc.report.formatting import json_default
 
     out.mkdir(parents=True, exist_ok=True)
     res.to_netcdf(out / "run.nc")

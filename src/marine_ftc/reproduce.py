@@ -22,9 +22,9 @@ from pathlib import Path
 
 import numpy as np
 
+from marine_ftc.formatting import json_default
 from marine_ftc.lower_bound import lower_bound
 from marine_ftc.report.figures import FIGURES, make_figures
-from marine_ftc.report.formatting import json_default
 from marine_ftc.report.paper import PAPER_TABLE2, report_markdown, table2_markdown
 from marine_ftc.scenario import builtin_scenario
 from marine_ftc.simulate import simulate

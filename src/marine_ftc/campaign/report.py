@@ -17,7 +17,7 @@ import pandas as pd
 
 from marine_ftc.campaign.plan import SEVERITY_BINS
 from marine_ftc.campaign.spec import Campaign
-from marine_ftc.report.formatting import fmt_number
+from marine_ftc.formatting import fmt_number
 
 Z95 = 1.959963984540054
 #: metrics whose distributions are reported (those present in the table)

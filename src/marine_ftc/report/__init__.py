@@ -1,6 +1,6 @@
 """Reports of runs and of the paper's study: number formatting, the figures, the paper's numbers.
 
-- :mod:`~marine_ftc.report.formatting`: the number formatter and the JSON default for numpy;
+- :mod:`~marine_ftc.formatting`: the number formatter and the JSON default for numpy;
 - :mod:`~marine_ftc.report.figures`: Figs 5-12 of the study, one function each, and the
   one-run summary figure;
 - :mod:`~marine_ftc.report.paper`: the paper's Table 2, its claims and thresholds,
@@ -9,8 +9,8 @@
 The study itself (runs, seeds, lower bound, files) is :mod:`marine_ftc.reproduce`.
 """
 
+from marine_ftc.formatting import fmt_number, json_default
 from marine_ftc.report.figures import BUILDERS, FIGURES, STYLES, decimate, make_figures, summary_figure
-from marine_ftc.report.formatting import fmt_number, json_default
 from marine_ftc.report.paper import (
     CLAIM_PFC_TRACKING_RATIO,
     CLAIM_THRUST_SHARE,

@@ -3,8 +3,8 @@ hold them to, and the Markdown of ``table2.md`` and ``report.md``."""
 
 from __future__ import annotations
 
+from marine_ftc.formatting import fmt_number
 from marine_ftc.report.figures import FIGURES
-from marine_ftc.report.formatting import fmt_number
 
 #: Table 2 of the paper, as published.
 PAPER_TABLE2 = {
