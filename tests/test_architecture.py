@@ -158,3 +158,25 @@ def test_marine_ftc_check_does_not_import_numba(target, tmp_path):
         assert result.exit_code == 0, result.output
         print("numba" in sys.modules)
     """) == "False"
+
+
+def test_optional_dependencies_fail_with_the_extra_to_install(monkeypatch):
+    from marine_ftc.errors import MissingDependency, require
+
+    monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed -> ImportError
+    with pytest.raises(MissingDependency, match=r"pip install 'marine-ftc\[dask\]'") as info:
+        require("distributed", "running a campaign on a Dask cluster", "dask")
+    assert isinstance(info.value, ImportError) and info.value.exit_code == 1
+
+
+def test_the_main_job_needs_neither_dask_nor_gymnasium():
+    assert _fresh("""
+        import sys
+        sys.modules["distributed"] = sys.modules["dask"] = sys.modules["gymnasium"] = None
+        from marine_ftc.config import builtin_scenario
+        from marine_ftc.simulate import simulate
+        import marine_ftc.reproduce, marine_ftc.campaign, marine_ftc.cli
+        sc = builtin_scenario("calm")
+        sc = sc.model_copy(update={"simulation": sc.simulation.model_copy(update={"duration": 12.0})})
+        print(simulate(sc, "aofc").metrics["diverged"])
+    """) == "False"

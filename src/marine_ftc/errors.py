@@ -7,6 +7,7 @@ Errors are constructed whole: a :class:`ConfigError` carries every problem it fo
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Sequence
 
 
@@ -65,3 +66,24 @@ class CampaignError(MarineFTCError):
     """Campaign runs could not be executed (workers lost for good, cluster unreachable)."""
 
     exit_code = 1
+
+
+class MissingDependency(MarineFTCError, ImportError):
+    """An optional dependency a feature needs is not installed; the message says which extra
+    of ``marine-ftc`` provides it."""
+
+    exit_code = 1
+
+    def __init__(self, feature: str, module: str, extra: str):
+        self.module = module
+        self.extra = extra
+        super().__init__(f"{feature} needs '{module}', which is not installed: "
+                         f"pip install 'marine-ftc[{extra}]'")
+
+
+def require(module: str, feature: str, extra: str):
+    """Import optional ``module`` or raise :class:`MissingDependency` naming ``extra``."""
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        raise MissingDependency(feature, module, extra) from None

@@ -16,14 +16,16 @@ from __future__ import annotations
 
 from typing import ClassVar
 
-import gymnasium as gym
 import numpy as np
-from gymnasium import spaces
 
 from marine_ftc.config import builtin_scenario, load_scenario
 from marine_ftc.controllers.kinematic import wrap_angle
+from marine_ftc.errors import require
 from marine_ftc.sim.inputs import compile_tables
 from marine_ftc.sim.kernels import TickLog, advance, check_state, plant_work
+
+gym = require("gymnasium", "the Gymnasium environment (marine_ftc.gym_env)", "gym")
+spaces = gym.spaces
 
 
 class SalvageEnv(gym.Env):

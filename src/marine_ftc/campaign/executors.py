@@ -19,7 +19,7 @@ from collections.abc import Iterator
 
 from marine_ftc.campaign.plan import plan_from_spec
 from marine_ftc.campaign.worker import run_pairs, warm_up
-from marine_ftc.errors import CampaignError
+from marine_ftc.errors import CampaignError, require
 
 MAX_CHUNK = 16
 
@@ -165,7 +165,7 @@ class DaskExecutor(Executor):
     ``LocalCluster``.  A lost worker's chunks are rerun elsewhere by the scheduler."""
 
     def __init__(self, spec: str, scheduler):
-        from distributed import Client
+        Client = require("distributed", "running a campaign on a Dask cluster", "dask").Client
 
         self.spec = spec
         self._own = False
@@ -192,7 +192,7 @@ class DaskExecutor(Executor):
         self.futures = []
 
     def run(self, chunks):
-        from distributed import as_completed
+        as_completed = require("distributed", "running a campaign on a Dask cluster", "dask").as_completed
 
         c = self.client
         spec_key = f"marine-ftc-spec-{uuid.uuid4().hex}"
