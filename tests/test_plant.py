@@ -204,3 +204,17 @@ def test_rk4_global_error_is_fourth_order(disturbance, smooth):
     ]
     orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
     assert np.all((orders > 3.7) & (orders < 4.4)), (errs, orders)
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.lists(st.tuples(st.floats(-5, 5), st.floats(-3, 3), st.floats(-2, 2)), min_size=1, max_size=20))
+def test_vectorised_hydrodynamics_equal_the_kernel(velocities):
+    """The lower bound's vectorised f(Y) is the plant kernel's f(Y), bit for bit."""
+    from marine_ftc.vehicle import hydrodynamic_forces, hydrodynamic_forces_vec
+
+    Y = np.asarray(velocities, dtype=float)
+    vec = hydrodynamic_forces_vec(Y[:, 0], Y[:, 1], Y[:, 2], PLANT)
+    out = np.empty(3)
+    for row, (u, v, r) in zip(vec, Y, strict=True):
+        hydrodynamic_forces(u, v, r, PLANT, out)
+        np.testing.assert_array_equal(row, out)
