@@ -155,7 +155,7 @@ def run_loop(kind, cp, cs, x, dt, n_sub, n_ticks, ref_tab, plant, G, theta_max,
         t = j * ts
         for a in range(6):
             log_x[j, a] = x[a]
-        controller_step(kind, cp, cs, t, x, ref_tab[j], cmd, diag)
+        controller_step(kind, cp, cs, t, x, ref_tab[j], cmd, diag)  # status != 0: cmd NaN, DIV_COMMAND
         for i in range(n):
             log_cmd_raw[j, i] = cmd[i]
         for q in range(log_diag.shape[1]):

@@ -26,49 +26,46 @@ is assumed to satisfy ``|Delta| <= k^T phi``; the multiplicative part is bounded
 ``rho0 <= lambda_min(G zeta G^T)`` this gives uniform ultimate boundedness (the sigma terms
 and the boundary layer ``eps`` set the residual set).  The kernel is scalar loops; its only
 scratch space lives at the end of the state array, so a step allocates nothing.
+
+Fields: :data:`.layout.AOFC_PARAMS`, :data:`.layout.AOFC_STATE`, :data:`.layout.AOFC_DIAG`.
 """
 
 from __future__ import annotations
 
 import math
 
-import numpy as np
 from numba import njit
 
 from marine_ftc.config.controllers import AOFCConfig
 from marine_ftc.controllers.base import CompiledController
-from marine_ftc.controllers.common import (
-    ControlContext,
-    gmat,
-    gpinv,
-    header_size,
-    pack_header,
+from marine_ftc.controllers.common import ControlContext, controller_dims, pack_controller
+from marine_ftc.controllers.kinematic import Kin, kinematic_step
+from marine_ftc.controllers.layout import (
+    AOFC_DIAG,
+    AOFC_N_REGRESSORS,
+    AOFC_PARAMS,
+    AOFC_STATE,
+    HP,
+    STATUS_BAD_LAYOUT,
+    STATUS_OK,
+    flag,
+    packed_for,
+    put,
+    put_all,
+    value,
+    view,
 )
-from marine_ftc.controllers.kinematic import KIN_SIZE, kinematic_step
 from marine_ftc.vehicle import hydrodynamic_forces
 
 KIND = 2
-N_REGRESSORS = 4
-DIAGNOSTICS = ("k_hat_0", "k_hat_1", "k_hat_2", "k_hat_3", "kappa_hat", "s_norm",
-               "tau_u", "tau_v", "tau_r")
-
-# state layout: [0:3] previous velocity, [3] initialised flag, [4:8] k_hat,
-# then scratch (not state): kinematic outputs, accelerations, f_hat, tau_n
-_S_KHAT = 4
-_S_KIN = 8
-_S_ACC = _S_KIN + KIN_SIZE
-_S_F = _S_ACC + 3
-_S_TAU = _S_F + 3
-_S_SIZE = _S_TAU + 3
-
-# parameter layout after the shared header (offsets from header_size(n))
-_P_KS = 0  # 3: K = diag(k_s)
-_P_RHO0 = 3
-_P_EPS = 4
-_P_GAMMA = 5  # 4
-_P_SIGMA = 9  # 4
-_P_MODEL = 13
-_P_SIZE = 14
+N_REGRESSORS = AOFC_N_REGRESSORS
+LAYOUTS = (AOFC_PARAMS, AOFC_STATE, AOFC_DIAG)
+DIAGNOSTICS = AOFC_DIAG.names({})
+P = AOFC_PARAMS.Index
+S = AOFC_STATE.Index
+D = AOFC_DIAG.Index
+_P_SIGNATURE = AOFC_PARAMS.signature
+_S_SIGNATURE = AOFC_STATE.signature
 
 
 class AOFCController(CompiledController):
@@ -77,46 +74,45 @@ class AOFCController(CompiledController):
     kind = KIND
 
     def __init__(self, cfg: AOFCConfig, ctx: ControlContext):
-        p = np.concatenate([
-            pack_header(ctx),
-            np.asarray(cfg.surface_gain, float),
-            [cfg.rho0, cfg.boundary_layer],
-            np.asarray(cfg.adaptation_rate, float),
-            np.asarray(cfg.leakage, float),
-            [1.0 if cfg.model_compensation else 0.0],
-        ])
-        assert p.size == header_size(ctx.n_thrusters) + _P_SIZE
-        s0 = np.zeros(_S_SIZE)
-        s0[_S_KHAT:_S_KHAT + N_REGRESSORS] = cfg.initial_gain
-        super().__init__("aofc", p, s0, ctx.n_thrusters, DIAGNOSTICS, cfg)
+        params = {"surface_gain": cfg.surface_gain, "rho0": cfg.rho0,
+                  "boundary_layer": cfg.boundary_layer, "adaptation_rate": cfg.adaptation_rate,
+                  "leakage": cfg.leakage, "model_compensation": 1.0 if cfg.model_compensation else 0.0}
+        p, s0, names = pack_controller(ctx, LAYOUTS, controller_dims(ctx, AOFC_DIAG), params,
+                                       {"k_hat": cfg.initial_gain})
+        super().__init__("aofc", p, s0, ctx.n_thrusters, names, cfg)
 
 
 @njit(cache=True)
 def aofc_step(p, s, t, x, ref, cmd, diag):
     """One AOFC sample: fill ``cmd`` (n, saturated) and ``diag`` (DIAGNOSTICS); update ``s``."""
-    n = int(p[0])
-    ts = p[1]
-    H = header_size(n)
-    plant = p[6:15]
-    acc = s[_S_ACC:_S_ACC + 3]
-    kin = s[_S_KIN:_S_KIN + KIN_SIZE]
-    f = s[_S_F:_S_F + 3]
-    tau = s[_S_TAU:_S_TAU + 3]
+    if not packed_for(p, s, _P_SIGNATURE, _S_SIGNATURE):
+        return STATUS_BAD_LAYOUT
+    n = int(value(p, HP.n))
+    ts = value(p, HP.sample_time)
+    plant = view(p, HP.plant)
+    theta_max = view(p, HP.theta_max)
+    g_pinv = view(p, HP.g_pinv)
+    g = view(p, HP.g)
+    k_s = view(p, P.surface_gain)
+    acc = view(s, S.scratch_acc)
+    kin = view(s, S.scratch_kin)
+    f = view(s, S.scratch_f)
+    tau = view(s, S.scratch_tau)
     # body accelerations for dY_d/dt: backward difference of the measured velocity
     kinematic_step(p, s, x, ref, acc, kin)  # Eqs. 2, 5-7
-    if p[H + _P_MODEL] > 0.0:
+    if flag(p, P.model_compensation):
         hydrodynamic_forces(x[3], x[4], x[5], plant, f)
     else:
         f[0] = 0.0
         f[1] = 0.0
         f[2] = 0.0
-    # nominal force; s = Y_e = kin[12:15]; -u_p cancels the kinematic cross term of Eq. 8
+    # nominal force; s = Y_e; -u_p cancels the kinematic cross term of Eq. 8
     s2 = 0.0
     y2 = x[3] * x[3] + x[4] * x[4] + x[5] * x[5]
     for a in range(3):
-        sa = kin[12 + a]
+        sa = kin[Kin.y_e + a]
         s2 += sa * sa
-        tau[a] = plant[a] * (kin[6 + a] - p[H + _P_KS + a] * sa) - kin[9 + a] + f[a]
+        tau[a] = plant[a] * (kin[Kin.dy_d + a] - k_s[a] * sa) - kin[Kin.u_p + a] + f[a]
     s_norm = math.sqrt(s2)
     y_norm = math.sqrt(y2)
     # regressor phi = [1, |Y|, |Y|^2, |sat(G^+ tau_n)| / |theta_max|] (|Y| read in m/s, so
@@ -124,40 +120,41 @@ def aofc_step(p, s, t, x, ref, cmd, diag):
     phi0 = 1.0
     phi1 = y_norm
     phi2 = y2
-    kh = s[_S_KHAT:_S_KHAT + N_REGRESSORS]
+    kh = view(s, S.k_hat)
     # nominal allocation G^+ tau_n into cmd; phi3 = |sat(G^+ tau_n)| / |theta_max|: the
     # multiplicative faults can only remove thrust the saturated thrusters could have given
     phi3 = 0.0
     tm2 = 0.0
     for i in range(n):
-        tm2 += p[15 + i] * p[15 + i]
+        tm2 += theta_max[i] * theta_max[i]
         c = 0.0
         for a in range(3):
-            c += gpinv(p, n, i, a) * tau[a]
+            c += g_pinv[3 * i + a] * tau[a]
         cmd[i] = c
-        lim = p[15 + i]
+        lim = theta_max[i]
         c = min(max(c, -lim), lim)
         phi3 += c * c
     phi3 = math.sqrt(phi3 / tm2)
     kappa = kh[0] * phi0 + kh[1] * phi1 + kh[2] * phi2 + kh[3] * phi3
-    gain = kappa / (p[H + _P_RHO0] * (s_norm + p[H + _P_EPS]))
+    gain = kappa / (value(p, P.rho0) * (s_norm + value(p, P.boundary_layer)))
     for i in range(n):
         r = 0.0
         for a in range(3):
-            r += gmat(p, n, a, i) * kin[12 + a]
-        lim = p[15 + i]
+            r += g[n * a + i] * kin[Kin.y_e + a]
+        lim = theta_max[i]
         cmd[i] = min(max(cmd[i] - gain * r, -lim), lim)
     # sigma-modified adaptive laws, Euler over the sample (gamma sigma Ts < 1 is checked)
+    rate = view(p, P.adaptation_rate)
+    leak = view(p, P.leakage)
     for j in range(N_REGRESSORS):
         ph = phi0 if j == 0 else (phi1 if j == 1 else (phi2 if j == 2 else phi3))
-        g = p[H + _P_GAMMA + j]
-        kh[j] += ts * g * (s_norm * ph - p[H + _P_SIGMA + j] * kh[j])
-    for j in range(N_REGRESSORS):
-        diag[j] = kh[j]
-    diag[4] = kappa
-    diag[5] = s_norm
-    for a in range(3):
-        diag[6 + a] = tau[a]
+        kh[j] += ts * rate[j] * (s_norm * ph - leak[j] * kh[j])
+    d_off = view(p, HP.diag_offsets)
+    put_all(diag, d_off, D.k_hat, kh)
+    put(diag, d_off, D.kappa_hat, kappa)
+    put(diag, d_off, D.s_norm, s_norm)
+    put_all(diag, d_off, D.tau, tau)
+    return STATUS_OK
 
 
 def build(cfg: AOFCConfig, ctx: ControlContext, variant: str | None = None) -> AOFCController:

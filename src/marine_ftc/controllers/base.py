@@ -31,6 +31,11 @@ class CompiledController:
 
     def __init__(self, name: str, params: np.ndarray, state0: np.ndarray, n_thrusters: int,
                  diagnostic_names: tuple[str, ...], config=None):
+        from marine_ftc.controllers.dispatch import KINDS
+
+        if self.kind not in KINDS:
+            raise ValueError(f"{type(self).__name__}: kind {self.kind!r} has no kernel in "
+                             f"marine_ftc.controllers.dispatch (known: {sorted(KINDS)})")
         self.name = name
         self.params = np.ascontiguousarray(params, dtype=np.float64)
         self._state0 = np.ascontiguousarray(state0, dtype=np.float64)

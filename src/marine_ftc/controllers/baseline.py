@@ -11,6 +11,9 @@ disturbances and the mean effect of faults.
 
 With ``V = V_kin + 1/2 Y_e^T M Y_e`` and no faults or disturbance this gives
 ``dV/dt = -k1 e1^2 - k3 e2^2 - k5 e3^2 - Y_e^T M K_v Y_e``.
+
+Fields: :data:`.layout.BASELINE_PARAMS`, :data:`.layout.BASELINE_STATE`,
+:data:`.layout.BASELINE_DIAG`.
 """
 
 from __future__ import annotations
@@ -20,56 +23,86 @@ from numba import njit
 
 from marine_ftc.config.controllers import BaselineConfig
 from marine_ftc.controllers.base import CompiledController
-from marine_ftc.controllers.common import ControlContext, gpinv, header_size, pack_header
-from marine_ftc.controllers.kinematic import KIN_SIZE, kinematic_step
+from marine_ftc.controllers.common import ControlContext, controller_dims, pack_controller
+from marine_ftc.controllers.kinematic import KIN_SIZE, Kin, kinematic_step
+from marine_ftc.controllers.layout import (
+    BASELINE_DIAG,
+    BASELINE_PARAMS,
+    BASELINE_STATE,
+    HP,
+    STATUS_BAD_LAYOUT,
+    STATUS_OK,
+    flag,
+    packed_for,
+    put_all,
+    value,
+    view,
+)
 from marine_ftc.vehicle import hydrodynamic_forces
 
 KIND = 0
-DIAGNOSTICS = ("tau_u", "tau_v", "tau_r", "u_d", "v_d", "r_d")
+LAYOUTS = (BASELINE_PARAMS, BASELINE_STATE, BASELINE_DIAG)
+DIAGNOSTICS = BASELINE_DIAG.names({})
+P = BASELINE_PARAMS.Index
+S = BASELINE_STATE.Index
+D = BASELINE_DIAG.Index
+_P_SIGNATURE = BASELINE_PARAMS.signature
+_S_SIGNATURE = BASELINE_STATE.signature
 
 
 class BaselineController(CompiledController):
     kind = KIND
 
     def __init__(self, cfg: BaselineConfig, ctx: ControlContext):
-        p = np.concatenate(
-            [pack_header(ctx), np.asarray(cfg.velocity_gain, float),
-             [1.0 if cfg.model_compensation else 0.0], np.asarray(cfg.integral_gain, float),
-             [cfg.integral_limit, 1.0 if cfg.freeze_when_saturated else 0.0]])
-        # state: previous velocity (3), initialised flag, integral of Y_e (3), saturated flag
-        super().__init__("baseline", p, np.zeros(8), ctx.n_thrusters, DIAGNOSTICS, cfg)
+        params = {"velocity_gain": cfg.velocity_gain,
+                  "model_compensation": 1.0 if cfg.model_compensation else 0.0,
+                  "integral_gain": cfg.integral_gain, "integral_limit": cfg.integral_limit,
+                  "freeze_when_saturated": 1.0 if cfg.freeze_when_saturated else 0.0}
+        p, s0, names = pack_controller(ctx, LAYOUTS, controller_dims(ctx, BASELINE_DIAG), params, {})
+        super().__init__("baseline", p, s0, ctx.n_thrusters, names, cfg)
 
 
 @njit(cache=True)
 def baseline_step(p, s, t, x, ref, cmd, diag):
-    n = int(p[0])
-    ts = p[1]
-    H = header_size(n)
-    plant = p[6:15]
+    """One baseline sample: fill ``cmd`` (n, saturated) and ``diag``; update ``s``."""
+    if not packed_for(p, s, _P_SIGNATURE, _S_SIGNATURE):
+        return STATUS_BAD_LAYOUT
+    n = int(value(p, HP.n))
+    ts = value(p, HP.sample_time)
+    plant = view(p, HP.plant)
+    theta_max = view(p, HP.theta_max)
+    g_pinv = view(p, HP.g_pinv)
+    kv = view(p, P.velocity_gain)
+    ki = view(p, P.integral_gain)
+    integral = view(s, S.integral)
+    saturated = view(s, S.saturated)
     acc = np.zeros(3)
     kin = np.zeros(KIN_SIZE)
     kinematic_step(p, s, x, ref, acc, kin)
     f = np.zeros(3)
-    if p[H + 3] > 0.0:
+    if flag(p, P.model_compensation):
         hydrodynamic_forces(x[3], x[4], x[5], plant, f)
     tau = np.zeros(3)
-    lim_i = p[H + 7]
+    lim_i = value(p, P.integral_limit)
     for a in range(3):
-        if s[7] == 0.0:  # conditional integration: hold the integral while saturated
-            z = s[4 + a] + kin[12 + a] * ts
-            s[4 + a] = min(max(z, -lim_i), lim_i)
-        tau[a] = plant[a] * (kin[6 + a] - p[H + a] * kin[12 + a] - p[H + 4 + a] * s[4 + a]) \
-            - kin[9 + a] + f[a]
-    s[7] = 0.0
+        ye = kin[Kin.y_e + a]
+        if saturated[0] == 0.0:  # conditional integration: hold the integral while saturated
+            z = integral[a] + ye * ts
+            integral[a] = min(max(z, -lim_i), lim_i)
+        tau[a] = plant[a] * (kin[Kin.dy_d + a] - kv[a] * ye - ki[a] * integral[a]) \
+            - kin[Kin.u_p + a] + f[a]
+    saturated[0] = 0.0
+    freeze = flag(p, P.freeze_when_saturated)
     for i in range(n):
-        c = gpinv(p, n, i, 0) * tau[0] + gpinv(p, n, i, 1) * tau[1] + gpinv(p, n, i, 2) * tau[2]
-        lim = p[15 + i]
-        if abs(c) >= lim and p[H + 8] > 0.0:
-            s[7] = 1.0
+        c = g_pinv[3 * i] * tau[0] + g_pinv[3 * i + 1] * tau[1] + g_pinv[3 * i + 2] * tau[2]
+        lim = theta_max[i]
+        if abs(c) >= lim and freeze:
+            saturated[0] = 1.0
         cmd[i] = min(max(c, -lim), lim)
-    for a in range(3):
-        diag[a] = tau[a]
-        diag[3 + a] = kin[3 + a]
+    d_off = view(p, HP.diag_offsets)
+    put_all(diag, d_off, D.tau, tau)
+    put_all(diag, d_off, D.y_d, kin[Kin.y_d:Kin.y_d + 3])
+    return STATUS_OK
 
 
 def build(cfg: BaselineConfig, ctx: ControlContext, variant: str | None = None) -> BaselineController:

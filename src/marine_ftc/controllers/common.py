@@ -1,26 +1,17 @@
-"""The parameter header every compiled controller shares, and helpers to read it in kernels.
+"""What every compiled controller shares: the context it is built from, and its packing.
 
-Layout of the flat parameter array ``p`` (n = number of thrusters)::
-
-    p[0]            n
-    p[1]            controller sample time Ts (s)
-    p[2:6]          k1, k3, k5, cos_guard          (kinematic laws, Eqs. 5-7)
-    p[6:15]         nominal plant (vehicle.PLANT_FIELDS)
-    p[15:15+n]      theta_max per thruster (N)
-    p[15+n:15+4n]   G^+ (n x 3, row major)
-    p[15+4n:15+7n]  G (3 x n, row major)
-    p[15+7n:19+7n]  saturation limits of the e1, e2, e3 terms of Eqs. 5-7 (0: off), then the
-                    kinematic law (0: Eqs. 5-6 as printed, 1: rotation form)
-    p[19+7n:]       the controller's own parameters
+The flat arrays' layouts (the shared header, the kinematic state, each controller's fields) are
+declared once in :mod:`.layout`; :func:`pack_controller` fills them from named values.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
+from marine_ftc.controllers.layout import Layout
 from marine_ftc.thrusters import pseudo_inverse
 
 
@@ -32,7 +23,7 @@ class ControlContext:
     G: np.ndarray  # 3 x n
     theta_max: np.ndarray  # n
     sample_time: float
-    k1: float
+    k1: float  # kinematic gains of e1, e2, e3 (Eqs. 5-7; names as in the paper)
     k3: float
     k5: float
     cos_guard: float
@@ -44,40 +35,34 @@ class ControlContext:
         return int(self.G.shape[1])
 
 
-@njit(cache=True)
-def header_size(n: int) -> int:
-    """Length of the shared header for ``n`` thrusters."""
-    return 19 + 7 * n
+def header_values(ctx: ControlContext) -> dict[str, object]:
+    """The shared header's fields (:data:`.layout.HEADER`) but ``diag_offsets``."""
+    return {
+        "n": float(ctx.n_thrusters),
+        "sample_time": ctx.sample_time,
+        "kinematic_gains": (ctx.k1, ctx.k3, ctx.k5),
+        "cos_guard": ctx.cos_guard,
+        "plant": np.asarray(ctx.plant, float),
+        "theta_max": np.asarray(ctx.theta_max, float),
+        "g_pinv": pseudo_inverse(ctx.G).ravel(),
+        "g": np.asarray(ctx.G, float).ravel(),
+        "kinematic_options": (*ctx.error_limits, 1.0 if ctx.rotation_law else 0.0),
+    }
 
 
-def pack_header(ctx: ControlContext) -> np.ndarray:
-    n = ctx.n_thrusters
-    return np.concatenate(
-        [
-            [float(n), ctx.sample_time, ctx.k1, ctx.k3, ctx.k5, ctx.cos_guard],
-            np.asarray(ctx.plant, float),
-            np.asarray(ctx.theta_max, float),
-            pseudo_inverse(ctx.G).ravel(),
-            np.asarray(ctx.G, float).ravel(),
-            np.asarray(ctx.error_limits, float),
-            [1.0 if ctx.rotation_law else 0.0],
-        ]
-    )
+def controller_dims(ctx: ControlContext, diag: Layout, **extra: int) -> dict[str, int]:
+    """The dimensions the layouts' sizes refer to: n, nd (diagnostic fields), then ``extra``."""
+    return {"n": ctx.n_thrusters, "nd": len(diag), **extra}
 
 
-@njit(cache=True)
-def gpinv(p: np.ndarray, n: int, i: int, a: int) -> float:
-    """(G^+)[i, a] from the header."""
-    return p[15 + n + 3 * i + a]
-
-
-@njit(cache=True)
-def kinematic_options(p: np.ndarray, n: int) -> np.ndarray:
-    """The kinematic options from the header: error-saturation limits (3), law flag."""
-    return p[15 + 7 * n:19 + 7 * n]
-
-
-@njit(cache=True)
-def gmat(p: np.ndarray, n: int, a: int, i: int) -> float:
-    """G[a, i] from the header."""
-    return p[15 + 4 * n + n * a + i]
+def pack_controller(ctx: ControlContext, layouts: tuple[Layout, Layout, Layout],
+                    dims: Mapping[str, int], params: Mapping[str, object],
+                    state: Mapping[str, object]) -> tuple[np.ndarray, np.ndarray, tuple[str, ...]]:
+    """(p, s0, diagnostic names) of a compiled controller from its own named values."""
+    p_layout, s_layout, d_layout = layouts
+    d_off = d_layout.offsets(dims)
+    p = p_layout.pack(dims, {**header_values(ctx), "diag_offsets": d_off, **params})
+    s0 = s_layout.pack(dims, state)
+    names = d_layout.names(dims)
+    assert len(names) == int(d_off[-1]), f"{d_layout.name}: {len(names)} names for {d_off[-1]}"
+    return p, s0, names

@@ -24,12 +24,24 @@ nothing is singular; needed for references that turn through +-90 deg (circle, l
 
 from __future__ import annotations
 
+from enum import IntEnum
+
 import numpy as np
 from numba import njit
 
-from marine_ftc.controllers.common import kinematic_options
+from marine_ftc.controllers.layout import HP, KS, value, view
 
-# layout of ``out``: e(3), Y_d(3), dY_d(3), u_p(3), Y_e(3)
+
+class Kin(IntEnum):
+    """Offsets in the kinematic outputs ``out`` / ``kin`` (3 values each)."""
+
+    e = 0  # pose error, Eq. 2
+    y_d = 3  # desired body velocity Y_d, Eqs. 5-7
+    dy_d = 6  # dY_d/dt
+    u_p = 9  # cross term of Eq. 8
+    y_e = 12  # Y - Y_d
+
+
 KIN_SIZE = 15
 
 
@@ -51,44 +63,44 @@ def _sat(e: float, lim: float):
 @njit(cache=True)
 def _fill(out, x, e1, e2, e3, u_d, v_d, r_d, du_d, dv_d, dr_d, up1, up2):
     """Write the layout of ``out``: e, Y_d, dY_d/dt, u_p (third entry e3), Y_e = Y - Y_d."""
-    out[0] = e1
-    out[1] = e2
-    out[2] = e3
-    out[3] = u_d
-    out[4] = v_d
-    out[5] = r_d
-    out[6] = du_d
-    out[7] = dv_d
-    out[8] = dr_d
-    out[9] = up1
-    out[10] = up2
-    out[11] = e3
-    out[12] = x[3] - u_d
-    out[13] = x[4] - v_d
-    out[14] = x[5] - r_d
+    out[Kin.e] = e1
+    out[Kin.e + 1] = e2
+    out[Kin.e + 2] = e3
+    out[Kin.y_d] = u_d
+    out[Kin.y_d + 1] = v_d
+    out[Kin.y_d + 2] = r_d
+    out[Kin.dy_d] = du_d
+    out[Kin.dy_d + 1] = dv_d
+    out[Kin.dy_d + 2] = dr_d
+    out[Kin.u_p] = up1
+    out[Kin.u_p + 1] = up2
+    out[Kin.u_p + 2] = e3
+    out[Kin.y_e] = x[3] - u_d
+    out[Kin.y_e + 1] = x[4] - v_d
+    out[Kin.y_e + 2] = x[5] - r_d
 
 
 @njit(cache=True)
-def _rotation_law(x, ref, k1, k3, k5, s1, g1, s2, g2, s3, g3, e1, e2, e3, out):
+def _rotation_law(x, ref, gain_e1, gain_e2, gain_e3, s1, g1, s2, g2, s3, g3, e1, e2, e3, out):
     """Y_d = R(psi)^T (dp_d/dt - K e): non-singular for every heading; u_p = R^T e."""
     psi, u, v, r = x[2], x[3], x[4], x[5]
     c = np.cos(psi)
     s = np.sin(psi)
-    w1 = ref[3] - k1 * s1
-    w2 = ref[4] - k3 * s2
+    w1 = ref[3] - gain_e1 * s1
+    w2 = ref[4] - gain_e2 * s2
     de1 = u * c - v * s - ref[3]
     de2 = u * s + v * c - ref[4]
-    dw1 = ref[6] - k1 * g1 * de1
-    dw2 = ref[7] - k3 * g2 * de2
-    _fill(out, x, e1, e2, e3, c * w1 + s * w2, -s * w1 + c * w2, ref[5] - k5 * s3,
+    dw1 = ref[6] - gain_e1 * g1 * de1
+    dw2 = ref[7] - gain_e2 * g2 * de2
+    _fill(out, x, e1, e2, e3, c * w1 + s * w2, -s * w1 + c * w2, ref[5] - gain_e3 * s3,
           r * (-s * w1 + c * w2) + c * dw1 + s * dw2, r * (-c * w1 - s * w2) - s * dw1 + c * dw2,
-          ref[8] - k5 * g3 * (r - ref[5]), c * e1 + s * e2, -s * e1 + c * e2)
+          ref[8] - gain_e3 * g3 * (r - ref[5]), c * e1 + s * e2, -s * e1 + c * e2)
 
 
 @njit(cache=True)
 def kinematic_law(
-    x: np.ndarray, ref: np.ndarray, k1: float, k3: float, k5: float, cos_guard: float,
-    acc: np.ndarray, out: np.ndarray, limits: np.ndarray,
+    x: np.ndarray, ref: np.ndarray, gain_e1: float, gain_e2: float, gain_e3: float,
+    cos_guard: float, acc: np.ndarray, out: np.ndarray, limits: np.ndarray,
 ) -> None:
     """Fill ``out`` (layout above) from state ``x``, reference row ``ref`` and accelerations.
 
@@ -110,23 +122,23 @@ def kinematic_law(
     s2, g2 = _sat(e2, limits[1])
     s3, g3 = _sat(e3, limits[2])
     if limits[3] > 0.0:
-        _rotation_law(x, ref, k1, k3, k5, s1, g1, s2, g2, s3, g3, e1, e2, e3, out)
+        _rotation_law(x, ref, gain_e1, gain_e2, gain_e3, s1, g1, s2, g2, s3, g3, e1, e2, e3, out)
         return
     # Eq. 5-7
-    n1 = v * s + ref[3] - k1 * s1
-    n2 = ref[4] - u * s - k3 * s2
+    n1 = v * s + ref[3] - gain_e1 * s1
+    n2 = ref[4] - u * s - gain_e2 * s2
     u_d = n1 / c
     v_d = n2 / c
-    r_d = ref[5] - k5 * s3
+    r_d = ref[5] - gain_e3 * s3
     # derivatives (chain rule); de = d(pose)/dt - d(pose_d)/dt
     de1 = u * c_true - v * s - ref[3]
     de2 = u * s + v * c_true - ref[4]
     de3 = r - ref[5]
-    dn1 = acc[1] * s + v * c_true * r + ref[6] - k1 * g1 * de1
-    dn2 = ref[7] - acc[0] * s - u * c_true * r - k3 * g2 * de2
+    dn1 = acc[1] * s + v * c_true * r + ref[6] - gain_e1 * g1 * de1
+    dn2 = ref[7] - acc[0] * s - u * c_true * r - gain_e2 * g2 * de2
     dinv = 0.0 if guarded else s * r / (c * c)  # d(1/cos psi)/dt
     _fill(out, x, e1, e2, e3, u_d, v_d, r_d, dn1 / c + n1 * dinv, dn2 / c + n2 * dinv,
-          ref[8] - k5 * g3 * de3, e1 * c_true, e2 * c_true)
+          ref[8] - gain_e3 * g3 * de3, e1 * c_true, e2 * c_true)
 
 
 @njit(cache=True)
@@ -134,14 +146,17 @@ def kinematic_step(p: np.ndarray, s: np.ndarray, x: np.ndarray, ref: np.ndarray,
                    acc: np.ndarray, kin: np.ndarray) -> None:
     """The shared first block of every compiled controller, on the common header ``p``.
 
-    ``s[0:3]`` holds the previous measured velocity and ``s[3]`` whether there is one (the
-    layout every controller's state starts with): ``acc`` gets their backward difference
-    (0 at the first sample), ``s`` the current velocity, ``kin`` the laws of Eqs. 2, 5-7.
+    Owns the state fields of :data:`.layout.KINEMATIC_STATE` (``prev_velocity``,
+    ``has_prev``): ``acc`` gets the backward difference of the measured velocity (0 at the
+    first sample), the state the current velocity, ``kin`` (:class:`Kin`) Eqs. 2, 5-7.
     """
-    n = int(p[0])
-    ts = p[1]
+    ts = value(p, HP.sample_time)
+    prev = view(s, KS.prev_velocity)
+    has_prev = view(s, KS.has_prev)
     for a in range(3):
-        acc[a] = (x[3 + a] - s[a]) / ts if s[3] > 0.0 else 0.0
-        s[a] = x[3 + a]
-    s[3] = 1.0
-    kinematic_law(x, ref, p[2], p[3], p[4], p[5], acc, kin, kinematic_options(p, n))
+        acc[a] = (x[3 + a] - prev[a]) / ts if has_prev[0] > 0.0 else 0.0
+        prev[a] = x[3 + a]
+    has_prev[0] = 1.0
+    gains = view(p, HP.kinematic_gains)
+    kinematic_law(x, ref, gains[0], gains[1], gains[2], value(p, HP.cos_guard), acc, kin,
+                  view(p, HP.kinematic_options))

@@ -1,0 +1,121 @@
+"""PEFC-FA's stage kernels (``docs/pefc_fa.md``): effectiveness identification, the
+dead-thruster latch and the fault-aware allocation.
+
+:func:`.kernel.pefc_step` runs the first two when ``fault_aware.identification`` is on and the
+allocation instead of :func:`.stages.virtual_input` when ``fault_aware.allocation`` is on; the
+blocks themselves (RLS, least-|command| allocation) are in
+:mod:`marine_ftc.controllers.fault_aware`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from marine_ftc.controllers.fault_aware import allocate_fault_aware, rls_update
+from marine_ftc.controllers.layout import HP, KS, PEFC_PARAMS, PEFC_STATE, flag, value, view
+from marine_ftc.controllers.projection import log_projection_inverse
+from marine_ftc.vehicle import hydrodynamic_forces
+
+P = PEFC_PARAMS.Index
+S = PEFC_STATE.Index
+
+
+@njit(cache=True)
+def identify_effectiveness(p, s, x, first):
+    """RLS identification of each thruster's effectiveness and a force bias from the last
+    sample's response (``docs/pefc_fa.md``)::
+
+        m_a (Y_a(t_k) - Y_a(t_{k-1})) / Ts + f_a(Y(t_{k-1})) = sum_i G[a, i] u_i zeta_i + c_a c_scale
+
+    Updated only after a change of the held commands of at least ``fa_excitation_min`` (only
+    that tells effectiveness from bias); ``zeta`` projected onto [0, 1], the bias bounded.
+    Must run before :func:`.kinematic.kinematic_step` overwrites the previous velocity.
+    """
+    n = int(value(p, HP.n))
+    ts = value(p, HP.sample_time)
+    plant = view(p, HP.plant)
+    g = view(p, HP.g)
+    applied = view(s, S.applied)
+    applied_before = view(s, S.applied_before)
+    prev = view(s, KS.prev_velocity)
+    m_id = n + 3
+    rls_theta = view(s, S.rls_theta)
+    rls_P = view(s, S.rls_P).reshape((m_id, m_id))
+    excited = False
+    for i in range(n):  # only a change of the held commands tells effectiveness from bias
+        if abs(applied[i] - applied_before[i]) >= value(p, P.fa_excitation_min):
+            excited = True
+        applied_before[i] = applied[i]
+    if first or not excited:
+        return
+    Phi = np.zeros((3, m_id))
+    y = np.zeros(3)
+    fprev = np.zeros(3)
+    hydrodynamic_forces(prev[0], prev[1], prev[2], plant, fprev)
+    for a in range(3):
+        y[a] = plant[a] * (x[3 + a] - prev[a]) / ts + fprev[a]
+        for i in range(n):
+            Phi[a, i] = g[n * a + i] * applied[i]
+        Phi[a, n + a] = value(p, P.fa_bias_scale)
+    rls_update(rls_theta, rls_P, Phi, y, value(p, P.fa_forgetting), value(p, P.fa_p_max))
+    for i in range(n):
+        rls_theta[i] = min(max(rls_theta[i], 0.0), 1.0)
+    bias_limit = value(p, P.fa_bias_limit)
+    for a in range(3):  # a bias cannot explain the thrust away: bound it physically
+        rls_theta[n + a] = min(max(rls_theta[n + a], -bias_limit), bias_limit)
+
+
+@njit(cache=True)
+def effective_zeta(p, s, zeta_eff):
+    """The effectiveness the allocation and observer use: ``max(zeta_id, zeta_floor)``, 0 for
+    a latched thruster; with ``fa_dead_latch`` a thruster whose ``zeta_id`` stays below
+    ``zeta_dead`` for ``fa_latch_samples`` commanded samples is latched dead for good."""
+    n = int(value(p, HP.n))
+    rls_theta = view(s, S.rls_theta)
+    latch_count = view(s, S.latch_count)
+    latched = view(s, S.latched)
+    applied = view(s, S.applied)
+    use_latch = flag(p, P.fa_dead_latch)
+    for i in range(n):
+        zeta_eff[i] = max(rls_theta[i], value(p, P.fa_zeta_floor))
+        if use_latch and latched[i] == 0.0:
+            if rls_theta[i] < value(p, P.fa_zeta_dead):
+                if abs(applied[i]) > value(p, P.fa_commanded_min):
+                    latch_count[i] += 1.0
+                    if latch_count[i] >= value(p, P.fa_latch_samples):
+                        latched[i] = 1.0
+            else:
+                latch_count[i] = 0.0
+        if latched[i] > 0.0:
+            zeta_eff[i] = 0.0
+
+
+@njit(cache=True)
+def hold_latched_at_zero(s):
+    """A latched (dead) thruster is commanded 0, whatever the trigger holds."""
+    held = view(s, S.theta_held)
+    latched = view(s, S.latched)
+    for i in range(held.shape[0]):
+        if latched[i] > 0.0:
+            held[i] = 0.0
+
+
+@njit(cache=True)
+def fault_aware_allocation(p, zeta_eff, tau, law):
+    """Least-|command| allocation of ``tau`` on ``G diag(zeta_eff)`` (live columns), then the
+    exact ``P^-1`` (Eq. 15) of the clipped thrust into ``law``. Returns the allocation status
+    (0 exact, 1 axes scaled, 2 rank < 3)."""
+    n = int(value(p, HP.n))
+    theta_max = view(p, HP.theta_max)
+    g = view(p, HP.g).reshape((3, n))
+    fa_priority = view(p, P.fa_priority)
+    prio = np.empty(3, dtype=np.int64)
+    for r in range(3):
+        prio[r] = int(fa_priority[r])
+    thr = np.zeros(n)
+    status = allocate_fault_aware(g, zeta_eff, tau, theta_max, prio, value(p, P.fa_zeta_dead),
+                                  thr, value(p, P.fa_l2_weight))
+    for i in range(n):
+        law[i] = log_projection_inverse(min(max(thr[i], -theta_max[i]), theta_max[i]), theta_max[i])
+    return status

@@ -1,0 +1,110 @@
+"""PEFC's controller kernel: the stages of one sample, in the paper's loop order.
+
+Data flow of one sample (``docs/interpretation.md``)::
+
+    [PEFC-FA: identification, dead-thruster latch] -> kinematic laws (Eqs. 5-7)
+    -> observer sample: Delta = Y - Y_hat, Levant derivative (Lemma 1)
+    -> RBF/MLP phi(z), Theta_hat (Eqs. 40, 46) -> fault factors zeta_hat (Eq. 45)
+    -> control law (Eq. 44) -> allocation L (Eq. 44, or PEFC-FA's fault-aware allocation)
+    -> event trigger (Eqs. 47-48) -> projection P (Eq. 15)
+    -> command; observer propagated over the sample with the applied input (Eqs. 21-24)
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from marine_ftc.controllers.kinematic import KIN_SIZE, Kin, kinematic_step
+from marine_ftc.controllers.layout import (
+    HP,
+    KS,
+    PEFC_DIAG,
+    PEFC_PARAMS,
+    PEFC_STATE,
+    STATUS_BAD_LAYOUT,
+    STATUS_OK,
+    flag,
+    packed_for,
+    put,
+    put_all,
+    value,
+    view,
+)
+from marine_ftc.controllers.pefc.fault_aware_stages import (
+    effective_zeta,
+    fault_aware_allocation,
+    hold_latched_at_zero,
+    identify_effectiveness,
+)
+from marine_ftc.controllers.pefc.stages import (
+    control_law,
+    event_trigger,
+    fault_factors,
+    mlp_update,
+    observer_input,
+    observer_propagate,
+    observer_sample,
+    projection,
+    virtual_input,
+)
+
+KIND = 1
+P = PEFC_PARAMS.Index
+S = PEFC_STATE.Index
+D = PEFC_DIAG.Index
+_P_SIGNATURE = PEFC_PARAMS.signature
+_S_SIGNATURE = PEFC_STATE.signature
+
+
+@njit(cache=True)
+def pefc_step(p, s, t, x, ref, cmd, diag):
+    """One PEFC / PFC / PEFC-FA sample: fill ``cmd`` (n) and ``diag``; update ``s``."""
+    if not packed_for(p, s, _P_SIGNATURE, _S_SIGNATURE):
+        return STATUS_BAD_LAYOUT
+    n = int(value(p, HP.n))
+    first = value(s, KS.has_prev) == 0.0
+    identification = flag(p, P.fa_identification)
+    zeta_eff = np.ones(n)
+    if identification:  # PEFC-FA, from the last sample's response
+        identify_effectiveness(p, s, x, first)
+        effective_zeta(p, s, zeta_eff)
+    acc = np.zeros(3)
+    kin = np.zeros(KIN_SIZE)
+    kinematic_step(p, s, x, ref, acc, kin)  # Eqs. 2, 5-7
+    delta = np.zeros(3)
+    w = np.zeros(3)
+    observer_sample(p, s, x, first, delta, w)  # Eq. 20, Lemma 1
+    ye = kin[Kin.y_e:Kin.y_e + 3]  # Y - Y_d (Eq. 2)
+    phi = mlp_update(p, s, x, ye)  # Eqs. 40, 46
+    fault_factors(p, s, ye)  # Eq. 45
+    tau = np.zeros(3)
+    control_law(p, s, kin, phi, tau)  # Eq. 44, force
+    law = np.zeros(n)
+    if flag(p, P.fa_allocation):
+        alloc_status = fault_aware_allocation(p, zeta_eff, tau, law)
+    else:
+        alloc_status = 0
+        virtual_input(p, s, tau, law)  # Eq. 44, virtual input
+    events = np.zeros(n)
+    n_ev = event_trigger(p, s, law, events, first)  # Eqs. 47-48
+    if identification:
+        hold_latched_at_zero(s)
+    projection(p, s, cmd)  # Eq. 15
+    a_model = np.zeros(3)
+    observer_input(p, s, x, zeta_eff, a_model)
+    observer_propagate(p, s, delta, w, a_model)  # Eqs. 21-24
+    d_off = view(p, HP.diag_offsets)
+    put_all(diag, d_off, D.D_hat, view(s, S.d_hat))
+    put(diag, d_off, D.H_hat, value(s, S.h_hat))
+    put_all(diag, d_off, D.Theta_hat, view(s, S.theta_hat))
+    put(diag, d_off, D.phi, phi)
+    put(diag, d_off, D.n_events, n_ev)
+    put(diag, d_off, D.allocation_status, alloc_status)
+    put_all(diag, d_off, D.zeta_hat, view(s, S.zeta_hat))
+    put_all(diag, d_off, D.theta_virtual, view(s, S.theta_held))
+    put_all(diag, d_off, D.law, law)
+    put_all(diag, d_off, D.event, events)
+    put_all(diag, d_off, D.zeta_id, zeta_eff)
+    put_all(diag, d_off, D.latched, view(s, S.latched))
+    return STATUS_OK
