@@ -48,10 +48,12 @@ from marine_ftc.controllers.layout import (
     HP,
     STATUS_BAD_LAYOUT,
     STATUS_OK,
+    at,
     flag,
     packed_for,
     put,
-    put_all,
+    put_array,
+    put_field,
     value,
     view,
 )
@@ -90,10 +92,10 @@ def aofc_step(p, s, t, x, ref, cmd, diag):
     n = int(value(p, HP.n))
     ts = value(p, HP.sample_time)
     plant = view(p, HP.plant)
-    theta_max = view(p, HP.theta_max)
-    g_pinv = view(p, HP.g_pinv)
-    g = view(p, HP.g)
-    k_s = view(p, P.surface_gain)
+    i_theta_max = at(p, HP.theta_max)
+    i_g_pinv = at(p, HP.g_pinv)
+    i_g = at(p, HP.g)
+    i_k_s = at(p, P.surface_gain)
     acc = view(s, S.scratch_acc)
     kin = view(s, S.scratch_kin)
     f = view(s, S.scratch_f)
@@ -112,7 +114,7 @@ def aofc_step(p, s, t, x, ref, cmd, diag):
     for a in range(3):
         sa = kin[Kin.y_e + a]
         s2 += sa * sa
-        tau[a] = plant[a] * (kin[Kin.dy_d + a] - k_s[a] * sa) - kin[Kin.u_p + a] + f[a]
+        tau[a] = plant[a] * (kin[Kin.dy_d + a] - p[i_k_s + a] * sa) - kin[Kin.u_p + a] + f[a]
     s_norm = math.sqrt(s2)
     y_norm = math.sqrt(y2)
     # regressor phi = [1, |Y|, |Y|^2, |sat(G^+ tau_n)| / |theta_max|] (|Y| read in m/s, so
@@ -120,40 +122,39 @@ def aofc_step(p, s, t, x, ref, cmd, diag):
     phi0 = 1.0
     phi1 = y_norm
     phi2 = y2
-    kh = view(s, S.k_hat)
+    i_kh = at(s, S.k_hat)
     # nominal allocation G^+ tau_n into cmd; phi3 = |sat(G^+ tau_n)| / |theta_max|: the
     # multiplicative faults can only remove thrust the saturated thrusters could have given
     phi3 = 0.0
     tm2 = 0.0
     for i in range(n):
-        tm2 += theta_max[i] * theta_max[i]
+        tm2 += p[i_theta_max + i] * p[i_theta_max + i]
         c = 0.0
         for a in range(3):
-            c += g_pinv[3 * i + a] * tau[a]
+            c += p[i_g_pinv + 3 * i + a] * tau[a]
         cmd[i] = c
-        lim = theta_max[i]
+        lim = p[i_theta_max + i]
         c = min(max(c, -lim), lim)
         phi3 += c * c
     phi3 = math.sqrt(phi3 / tm2)
-    kappa = kh[0] * phi0 + kh[1] * phi1 + kh[2] * phi2 + kh[3] * phi3
+    kappa = s[i_kh] * phi0 + s[i_kh + 1] * phi1 + s[i_kh + 2] * phi2 + s[i_kh + 3] * phi3
     gain = kappa / (value(p, P.rho0) * (s_norm + value(p, P.boundary_layer)))
     for i in range(n):
         r = 0.0
         for a in range(3):
-            r += g[n * a + i] * kin[Kin.y_e + a]
-        lim = theta_max[i]
+            r += p[i_g + n * a + i] * kin[Kin.y_e + a]
+        lim = p[i_theta_max + i]
         cmd[i] = min(max(cmd[i] - gain * r, -lim), lim)
     # sigma-modified adaptive laws, Euler over the sample (gamma sigma Ts < 1 is checked)
-    rate = view(p, P.adaptation_rate)
-    leak = view(p, P.leakage)
+    i_rate = at(p, P.adaptation_rate)
+    i_leak = at(p, P.leakage)
     for j in range(N_REGRESSORS):
         ph = phi0 if j == 0 else (phi1 if j == 1 else (phi2 if j == 2 else phi3))
-        kh[j] += ts * rate[j] * (s_norm * ph - leak[j] * kh[j])
-    d_off = view(p, HP.diag_offsets)
-    put_all(diag, d_off, D.k_hat, kh)
-    put(diag, d_off, D.kappa_hat, kappa)
-    put(diag, d_off, D.s_norm, s_norm)
-    put_all(diag, d_off, D.tau, tau)
+        s[i_kh + j] += ts * p[i_rate + j] * (s_norm * ph - p[i_leak + j] * s[i_kh + j])
+    put_field(diag, p, D.k_hat, s, S.k_hat)
+    put(diag, p, D.kappa_hat, kappa)
+    put(diag, p, D.s_norm, s_norm)
+    put_array(diag, p, D.tau, tau)
     return STATUS_OK
 
 

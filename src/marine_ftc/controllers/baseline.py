@@ -32,9 +32,11 @@ from marine_ftc.controllers.layout import (
     HP,
     STATUS_BAD_LAYOUT,
     STATUS_OK,
+    at,
+    diag_at,
     flag,
     packed_for,
-    put_all,
+    put_array,
     value,
     view,
 )
@@ -69,39 +71,41 @@ def baseline_step(p, s, t, x, ref, cmd, diag):
         return STATUS_BAD_LAYOUT
     n = int(value(p, HP.n))
     ts = value(p, HP.sample_time)
-    plant = view(p, HP.plant)
-    theta_max = view(p, HP.theta_max)
-    g_pinv = view(p, HP.g_pinv)
-    kv = view(p, P.velocity_gain)
-    ki = view(p, P.integral_gain)
-    integral = view(s, S.integral)
-    saturated = view(s, S.saturated)
+    i_plant = at(p, HP.plant)
+    i_theta_max = at(p, HP.theta_max)
+    i_g_pinv = at(p, HP.g_pinv)
+    i_kv = at(p, P.velocity_gain)
+    i_ki = at(p, P.integral_gain)
+    i_integral = at(s, S.integral)
+    i_saturated = at(s, S.saturated)
     acc = np.zeros(3)
     kin = np.zeros(KIN_SIZE)
     kinematic_step(p, s, x, ref, acc, kin)
     f = np.zeros(3)
     if flag(p, P.model_compensation):
-        hydrodynamic_forces(x[3], x[4], x[5], plant, f)
+        hydrodynamic_forces(x[3], x[4], x[5], view(p, HP.plant), f)
     tau = np.zeros(3)
     lim_i = value(p, P.integral_limit)
     for a in range(3):
         ye = kin[Kin.y_e + a]
-        if saturated[0] == 0.0:  # conditional integration: hold the integral while saturated
-            z = integral[a] + ye * ts
-            integral[a] = min(max(z, -lim_i), lim_i)
-        tau[a] = plant[a] * (kin[Kin.dy_d + a] - kv[a] * ye - ki[a] * integral[a]) \
+        if s[i_saturated] == 0.0:  # conditional integration: hold the integral while saturated
+            z = s[i_integral + a] + ye * ts
+            s[i_integral + a] = min(max(z, -lim_i), lim_i)
+        tau[a] = p[i_plant + a] * (kin[Kin.dy_d + a] - p[i_kv + a] * ye - p[i_ki + a] * s[i_integral + a]) \
             - kin[Kin.u_p + a] + f[a]
-    saturated[0] = 0.0
+    s[i_saturated] = 0.0
     freeze = flag(p, P.freeze_when_saturated)
     for i in range(n):
-        c = g_pinv[3 * i] * tau[0] + g_pinv[3 * i + 1] * tau[1] + g_pinv[3 * i + 2] * tau[2]
-        lim = theta_max[i]
+        g = i_g_pinv + 3 * i  # row i of G^+
+        c = p[g] * tau[0] + p[g + 1] * tau[1] + p[g + 2] * tau[2]
+        lim = p[i_theta_max + i]
         if abs(c) >= lim and freeze:
-            saturated[0] = 1.0
+            s[i_saturated] = 1.0
         cmd[i] = min(max(c, -lim), lim)
-    d_off = view(p, HP.diag_offsets)
-    put_all(diag, d_off, D.tau, tau)
-    put_all(diag, d_off, D.y_d, kin[Kin.y_d:Kin.y_d + 3])
+    put_array(diag, p, D.tau, tau)
+    i_y_d = diag_at(p, D.y_d)
+    for a in range(3):
+        diag[i_y_d + a] = kin[Kin.y_d + a]
     return STATUS_OK
 
 

@@ -29,7 +29,7 @@ from enum import IntEnum
 import numpy as np
 from numba import njit
 
-from marine_ftc.controllers.layout import HP, KS, value, view
+from marine_ftc.controllers.layout import HP, KS, at, value, view
 
 
 class Kin(IntEnum):
@@ -151,12 +151,12 @@ def kinematic_step(p: np.ndarray, s: np.ndarray, x: np.ndarray, ref: np.ndarray,
     first sample), the state the current velocity, ``kin`` (:class:`Kin`) Eqs. 2, 5-7.
     """
     ts = value(p, HP.sample_time)
-    prev = view(s, KS.prev_velocity)
-    has_prev = view(s, KS.has_prev)
+    i_prev = at(s, KS.prev_velocity)
+    i_has_prev = at(s, KS.has_prev)
     for a in range(3):
-        acc[a] = (x[3 + a] - prev[a]) / ts if has_prev[0] > 0.0 else 0.0
-        prev[a] = x[3 + a]
-    has_prev[0] = 1.0
-    gains = view(p, HP.kinematic_gains)
-    kinematic_law(x, ref, gains[0], gains[1], gains[2], value(p, HP.cos_guard), acc, kin,
-                  view(p, HP.kinematic_options))
+        acc[a] = (x[3 + a] - s[i_prev + a]) / ts if s[i_has_prev] > 0.0 else 0.0
+        s[i_prev + a] = x[3 + a]
+    s[i_has_prev] = 1.0
+    i_gains = at(p, HP.kinematic_gains)
+    kinematic_law(x, ref, p[i_gains], p[i_gains + 1], p[i_gains + 2], value(p, HP.cos_guard), acc,
+                  kin, view(p, HP.kinematic_options))

@@ -165,8 +165,18 @@ def packed_for(p, s, p_signature, s_signature):
 
 # --- accessors for kernels (k: a field index, e.g. ``P.theta_max``) ---------------------------
 @njit(cache=True)
+def at(a, k):
+    """Index in ``a`` of the first value of field ``k``: read ``a[at(a, k) + i]``."""
+    return int(a[1 + k])
+
+
+@njit(cache=True)
 def view(a, k):
-    """Field ``k`` of a packed array, as a view (writeable for the state)."""
+    """Field ``k`` of a packed array, as a view (writeable for the state).
+
+    A view costs a reference-count update at creation and release (an atomic operation,
+    ~10 ns): use it to hand a block to another kernel, index through :func:`at` in loops.
+    """
     return a[int(a[1 + k]):int(a[2 + k])]
 
 
@@ -180,20 +190,6 @@ def value(a, k):
 def flag(a, k):
     """A switch field (packed as 0.0 / 1.0) as a bool."""
     return a[int(a[1 + k])] > 0.0
-
-
-@njit(cache=True)
-def put(diag, table, k, x):
-    """diag field ``k`` (a scalar) = x; ``table``: the header's ``diag_offsets``."""
-    diag[int(table[k])] = x
-
-
-@njit(cache=True)
-def put_all(diag, table, k, src):
-    """diag field ``k`` = the values of ``src`` (its size is the field's)."""
-    o = int(table[k])
-    for i in range(src.shape[0]):
-        diag[o + i] = src[i]
 
 
 # --- shared by every compiled controller -------------------------------------------------------
@@ -221,6 +217,36 @@ KINEMATIC_LAYOUT = Layout("KinematicState", KINEMATIC_STATE)
 #: indices valid in every controller's p and s
 HP = HEADER_LAYOUT.Index
 KS = KINEMATIC_LAYOUT.Index
+
+
+# --- diagnostics: ``diag`` has no table, its offsets are the header's ``diag_offsets`` ----------
+@njit(cache=True)
+def diag_at(p, k):
+    """Index in ``diag`` of the first value of diagnostic field ``k``."""
+    return int(p[int(p[1 + HP.diag_offsets]) + k])
+
+
+@njit(cache=True)
+def put(diag, p, k, x):
+    """diag field ``k`` (a scalar) = ``x``."""
+    diag[diag_at(p, k)] = x
+
+
+@njit(cache=True)
+def put_array(diag, p, k, src):
+    """diag field ``k`` = the values of the array ``src`` (the field's size)."""
+    o = diag_at(p, k)
+    for i in range(src.shape[0]):
+        diag[o + i] = src[i]
+
+
+@njit(cache=True)
+def put_field(diag, p, k, a, field):
+    """diag field ``k`` = field ``field`` of the packed array ``a`` (``p`` or ``s``)."""
+    o = diag_at(p, k)
+    lo = int(a[1 + field])
+    for i in range(int(a[2 + field]) - lo):
+        diag[o + i] = a[lo + i]
 
 
 def controller_layouts(name: str, params: Sequence[Field], state: Sequence[Field],

@@ -27,9 +27,9 @@ from marine_ftc.controllers.layout import (
     flag,
     packed_for,
     put,
-    put_all,
+    put_array,
+    put_field,
     value,
-    view,
 )
 from marine_ftc.controllers.pefc.fault_aware_stages import (
     effective_zeta,
@@ -94,17 +94,16 @@ def pefc_step(p, s, t, x, ref, cmd, diag):
     a_model = np.zeros(3)
     observer_input(p, s, x, zeta_eff, a_model)
     observer_propagate(p, s, delta, w, a_model)  # Eqs. 21-24
-    d_off = view(p, HP.diag_offsets)
-    put_all(diag, d_off, D.D_hat, view(s, S.d_hat))
-    put(diag, d_off, D.H_hat, value(s, S.h_hat))
-    put_all(diag, d_off, D.Theta_hat, view(s, S.theta_hat))
-    put(diag, d_off, D.phi, phi)
-    put(diag, d_off, D.n_events, n_ev)
-    put(diag, d_off, D.allocation_status, alloc_status)
-    put_all(diag, d_off, D.zeta_hat, view(s, S.zeta_hat))
-    put_all(diag, d_off, D.theta_virtual, view(s, S.theta_held))
-    put_all(diag, d_off, D.law, law)
-    put_all(diag, d_off, D.event, events)
-    put_all(diag, d_off, D.zeta_id, zeta_eff)
-    put_all(diag, d_off, D.latched, view(s, S.latched))
+    put_field(diag, p, D.D_hat, s, S.d_hat)
+    put_field(diag, p, D.H_hat, s, S.h_hat)
+    put_field(diag, p, D.Theta_hat, s, S.theta_hat)
+    put(diag, p, D.phi, phi)
+    put(diag, p, D.n_events, n_ev)
+    put(diag, p, D.allocation_status, alloc_status)
+    put_field(diag, p, D.zeta_hat, s, S.zeta_hat)
+    put_field(diag, p, D.theta_virtual, s, S.theta_held)
+    put_array(diag, p, D.law, law)
+    put_array(diag, p, D.event, events)
+    put_array(diag, p, D.zeta_id, zeta_eff)
+    put_field(diag, p, D.latched, s, S.latched)
     return STATUS_OK
