@@ -2,7 +2,7 @@
 
 The simulation loop calls :func:`controller_step`; numba compiles the branch table once and
 caches it.  A new compiled controller exports a ``KIND`` constant from its module, adds it to
-:data:`KINDS` and adds its branch here (see ``docs/architecture.md``).
+:data:`KINDS` and adds its branch here; its fields are declared in :mod:`.layout`.
 
 Note: numba's cache does not notice edits to a callee in another module; after editing a
 kernel, delete the ``__pycache__/*.nbi|*.nbc`` files (``make clean-cache``) or touch this file.

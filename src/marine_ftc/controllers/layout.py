@@ -13,7 +13,7 @@ centres), ``m`` (PEFC-FA unknowns), ``nd`` (diagnostic fields)):
 From one declaration :class:`Layout` generates the field indices (an ``IntEnum``: numba freezes
 its members as compile-time constants), the packer with a size assert per field and for the
 whole array, the unpacker (for tests), the diagnostic names and a signature.  A packed ``p`` or
-``s`` starts with a table (see ``docs/architecture.md``)::
+``s`` starts with a table::
 
     a[0]          signature of the layout (crc of its names and sizes)
     a[1 + k]      start of field k          (k = Index.<name>, declaration order)

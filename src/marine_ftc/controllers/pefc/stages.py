@@ -1,4 +1,4 @@
-"""PEFC's stage kernels, one block of the paper's loop each, in loop order (``docs/``).
+"""PEFC's stage kernels, one block of the paper's loop each, in loop order (docs/interpretation.md).
 
 Every stage reads its gains from the packed parameters ``p`` and its memory from the state
 ``s`` through the field indices of :data:`marine_ftc.controllers.layout.PEFC_PARAMS` (``P``)
