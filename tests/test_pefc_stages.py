@@ -27,7 +27,7 @@ def packed(cfg: PEFCConfig | None = None):
 
 
 def test_fault_factor_stage_eq45_by_hand():
-    p, s, pf, sf = packed()
+    p, s, _, sf = packed()
     sf["zeta_hat"][:] = [1.0, 0.9, 0.5, 0.2]
     ye = np.array([0.3, -0.4, 0.0])  # ||Y_e|| = 0.5
     fault_factors(p, s, ye)
@@ -46,7 +46,7 @@ def test_fault_factor_stage_eq45_by_hand():
 
 def test_control_law_stage_eq44_by_hand():
     cfg = PEFCConfig()
-    p, s, pf, sf = packed(cfg.model_copy(update={"repairs": cfg.repairs.model_copy(
+    p, s, _, sf = packed(cfg.model_copy(update={"repairs": cfg.repairs.model_copy(
         update={"compensation_filter": False})}))
     sf["d_hat"][:] = [0.1, -0.2, 0.05]
     sf["theta_hat"][:] = [2.0, 1.0, 0.5]
@@ -66,7 +66,7 @@ def test_control_law_stage_eq44_by_hand():
 
 
 def test_observer_stages_converge_on_a_constant_disturbance():
-    p, s, pf, sf = packed()
+    p, s, _, sf = packed()
     ts = CTX.sample_time
     D = np.array([0.3, -0.2, 0.1])
     x = np.zeros(6)
