@@ -12,9 +12,10 @@ A controller is anything with::
 9-vector of :mod:`marine_ftc.reference`.  The command is held until the next sample.
 Parameters live in the constructor, learned state is cleared by ``reset`` (scikit-learn style).
 
-:class:`CompiledController` keeps parameters and state in flat float arrays and steps through a
-numba kernel selected by ``kind``; :func:`marine_ftc.simulate.simulate` then runs the whole loop
-compiled.  Any other object that satisfies the protocol runs through a Python loop.
+:class:`CompiledController` keeps parameters and state in flat float arrays and steps through its
+numba kernel (selected by ``kind`` inside the compiled loop); :func:`marine_ftc.simulate.simulate`
+then runs the whole loop compiled.  Any other object that satisfies the protocol runs through a
+Python loop.
 """
 
 from __future__ import annotations
@@ -35,16 +36,24 @@ class Controller(Protocol):
 
     def reset(self) -> None: ...
 
-    def step(self, t: float, state: np.ndarray, reference: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
+    def step(self, t: float, state: np.ndarray,
+             reference: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
 
 
 class CompiledController:
-    """A controller whose step is the numba kernel ``kind`` of :mod:`.dispatch`."""
+    """A controller whose step is a numba kernel: ``kernel(p, s, t, x, ref, cmd, diag) -> status``
+    on the flat parameter and state arrays. The compiled loop reaches the same kernel through
+    :func:`marine_ftc.controllers.dispatch.controller_step` by ``kind`` (a KIND constant the
+    controller's module exports and dispatch imports)."""
 
     kind: int = -1
+    kernel = None  # the step kernel, as staticmethod(<njit function>)
 
     def __init__(self, name: str, params: np.ndarray, state0: np.ndarray, n_thrusters: int,
                  diagnostic_names: tuple[str, ...], config=None):
+        if not isinstance(self.kind, int) or self.kind < 0 or self.kernel is None:
+            raise ValueError(f"{type(self).__name__}: a compiled controller names its KIND and its "
+                             "step kernel (class attributes `kind` and `kernel`)")
         self.name = name
         self.params = np.ascontiguousarray(params, dtype=np.float64)
         self._state0 = np.ascontiguousarray(state0, dtype=np.float64)
@@ -62,11 +71,14 @@ class CompiledController:
         return self._state0.copy()
 
     def step(self, t: float, state: np.ndarray, reference: np.ndarray):
-        from marine_ftc.controllers.dispatch import controller_step
-
-        controller_step(self.kind, self.params, self.state, float(t),
-                        np.ascontiguousarray(state, dtype=np.float64),
-                        np.ascontiguousarray(reference, dtype=np.float64), self._cmd, self._diag)
+        """One sample through the class's own kernel (the compiled loop dispatches on ``kind``
+        to the same function); a non-zero status (arrays not packed for the kernel's layout)
+        gives a NaN command, as in the compiled loop."""
+        status = self.kernel(self.params, self.state, float(t),
+                             np.ascontiguousarray(state, dtype=np.float64),
+                             np.ascontiguousarray(reference, dtype=np.float64), self._cmd, self._diag)
+        if status != 0:
+            self._cmd[:] = np.nan
         return self._cmd.copy(), self._diag[: len(self.diagnostic_names)].copy()
 
 

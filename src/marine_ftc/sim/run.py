@@ -80,8 +80,8 @@ def run_inputs(inp: SimulationInputs, progress=None) -> SimulationResult:
     t0 = _time.perf_counter()
     if isinstance(ctrl, CompiledController):
         if ctrl.kind not in KINDS:
-            raise TypeError(f"{type(ctrl).__name__}.kind = {ctrl.kind} is not a kind the compiled "
-                            f"loop dispatches (known: {KINDS}); add it to controllers/dispatch.py")
+            raise ValueError(f"{type(ctrl).__name__}: kind {ctrl.kind!r} has no kernel in "
+                             f"marine_ftc.controllers.dispatch (known: {sorted(KINDS)})")
         done, code = run_loop(ctrl.kind, ctrl.params, ctrl.state, x, inp.dt, inp.n_sub, inp.n_ticks,
                               inp.ref_tab, inp.plant_bundle, inp.faults, inp.dist, inp.bounds, logs)
     else:
