@@ -49,6 +49,116 @@ def _in_box(theta, lim, cols, k) -> bool:
 
 
 @njit(cache=True)
+def _outside(x, lo, hi) -> bool:
+    """``x`` outside ``[lo, hi]`` by more than 1e-9 of the half-width (of the bound if infinite)."""
+    if np.isfinite(lo) and np.isfinite(hi):
+        # centre and half-width: for lo = -hi exactly ``abs(x) > hi * (1 + 1e-9)``
+        return abs(x - 0.5 * (lo + hi)) > 0.5 * (hi - lo) * (1.0 + 1e-9)
+    return x < lo - 1e-9 * abs(lo) or x > hi + 1e-9 * abs(hi)
+
+
+@njit(cache=True)
+def min_l1_line(up, nv, lo, hi, w, o, x, l2=0.0, ztol=0.0):
+    """Exact ``min_z sum_i w_i |d_i| + l2/2 sum_i d_i^2``, ``d = up + z nv - o``, s.t.
+    ``lo <= up + z nv <= hi``: the 1-D null-space allocation, one problem.
+
+    ``up, nv, lo, hi, w, o, x``: (n,) arrays (``lo``/``hi`` may be infinite, ``w >= 0``,
+    ``l2 >= 0``); the optimum ``up + z* nv`` is written to ``x``.  The cost is convex and
+    piecewise quadratic (linear for ``l2 = 0``) in ``z``: the candidates are the breakpoints
+    ``(o_i - up_i) / nv_i``, the ends of the feasible interval and, for ``l2 > 0``, the
+    stationary point of each piece, each clipped into the interval; the best one is the exact
+    minimum (ties: the first in that order).  Components with ``|nv_i| < 1e-15`` do not move
+    and must lie in their box already.
+
+    The interval counts as non-empty when ``zlo <= zhi + ztol``.  When it is empty the result
+    minimises ``cost + 1e6 * sum_i (box violation)_i`` over the same candidates (a best attempt,
+    outside the box).  Returns ``(feasible, cost)``, the cost without the violation term.
+
+    With ``lo = -hi``, ``w = 1``, ``o = 0`` and ``ztol = 0`` every floating-point operation is
+    that of PEFC-FA's original four-thruster allocation (``x - 0.0``, ``1.0 * x`` and
+    ``max(lo - v, v - hi)`` are exact rewrites of its terms), so its runs are unchanged bit for bit.
+    """
+    n = up.shape[0]
+    zlo, zhi = -np.inf, np.inf
+    fixed_bad = False
+    for j in range(n):
+        if abs(nv[j]) < 1e-15:
+            if _outside(up[j], lo[j], hi[j]):
+                fixed_bad = True
+                zlo, zhi = 1.0, -1.0
+            continue
+        a = (lo[j] - up[j]) / nv[j]
+        b = (hi[j] - up[j]) / nv[j]
+        if a > b:
+            a, b = b, a
+        zlo = max(zlo, a)
+        zhi = min(zhi, b)
+    feasible = (not fixed_bad) and zlo <= zhi + ztol
+    # candidates: breakpoints, the ends of the feasible interval, and the stationary point
+    # of the quadratic on each piece between breakpoints; the cost is convex, so the best
+    # candidate is the exact minimum
+    bps = np.empty(n)
+    nb = 0
+    for j in range(n):
+        if abs(nv[j]) > 1e-15:
+            bps[nb] = -(up[j] - o[j]) / nv[j]
+            nb += 1
+    bps = np.sort(bps[:nb])
+    cand = np.empty(2 * nb + 3)
+    nc_ = 0
+    for j in range(nb):
+        cand[nc_] = bps[j]
+        nc_ += 1
+    cand[nc_] = zlo
+    cand[nc_ + 1] = zhi
+    nc_ += 2
+    if l2 > 0.0:
+        qa = 0.0
+        qb = 0.0
+        for jj in range(n):
+            qa += nv[jj] * nv[jj]
+            qb += (up[jj] - o[jj]) * nv[jj]
+        for piece in range(nb + 1):
+            left = bps[piece - 1] if piece > 0 else -1e300
+            right = bps[piece] if piece < nb else 1e300
+            mid = 0.5 * (max(left, -1e6) + min(right, 1e6))
+            slope = 0.0
+            for jj in range(n):
+                d = up[jj] + mid * nv[jj] - o[jj]
+                slope += w[jj] * nv[jj] if d > 0.0 else -(w[jj] * nv[jj])
+            zs = -(slope + l2 * qb) / (l2 * qa)
+            cand[nc_] = min(max(zs, left), right)
+            nc_ += 1
+    best_z = 0.0
+    best_cost = np.inf
+    best_obj = np.inf
+    for j in range(nc_):
+        zc = cand[j]
+        if not np.isfinite(zc):
+            continue
+        if feasible:
+            zc = min(max(zc, zlo), zhi)
+        obj = 0.0
+        for jj in range(n):
+            d = up[jj] + zc * nv[jj] - o[jj]
+            obj += w[jj] * abs(d) + 0.5 * l2 * d * d
+        cost = obj
+        if not feasible:  # least box violation first
+            viol = 0.0
+            for jj in range(n):
+                v_ = up[jj] + zc * nv[jj]
+                viol += max(0.0, max(lo[jj] - v_, v_ - hi[jj]))
+            cost += 1e6 * viol
+        if cost < best_cost:
+            best_cost = cost
+            best_obj = obj
+            best_z = zc
+    for j in range(n):
+        x[j] = up[j] + best_z * nv[j]
+    return feasible, best_obj
+
+
+@njit(cache=True)
 def solve_min_l1(B, cols, k, tau, lim, out, l2=0.0) -> bool:
     """Least sum |theta| + l2/2 sum theta^2 on live columns ``cols[:k]`` with B theta = tau,
     |theta| <= lim (the small quadratic term makes the optimum continuous in tau: pure L1
@@ -89,78 +199,20 @@ def solve_min_l1(B, cols, k, tau, lim, out, l2=0.0) -> bool:
         tp = np.zeros(out.shape[0])
         if not _solve_square(B, three, tau, tp):
             return False
-        zlo, zhi = -np.inf, np.inf
+        # the line theta = tp + z nv through the live columns, in their order: one kernel with
+        # the lower bound (symmetric box, unit weights, no offsets: the same operations)
+        up = np.empty(4)
+        lo_ = np.empty(4)
+        hi_ = np.empty(4)
         for j in range(4):
             i = c[j]
-            if abs(nv[j]) < 1e-15:
-                if abs(tp[i]) > lim[i] * (1.0 + 1e-9):
-                    zlo, zhi = 1.0, -1.0
-                continue
-            a = (-lim[i] - tp[i]) / nv[j]
-            b = (lim[i] - tp[i]) / nv[j]
-            if a > b:
-                a, b = b, a
-            zlo = max(zlo, a)
-            zhi = min(zhi, b)
-        feasible = zlo <= zhi
-        # candidates: breakpoints, the ends of the feasible interval, and the stationary point
-        # of the quadratic on each piece between breakpoints; the cost is convex, so the best
-        # candidate is the exact minimum
-        bps = np.empty(4)
-        nb = 0
+            up[j] = tp[i]
+            lo_[j] = -lim[i]
+            hi_[j] = lim[i]
+        x = np.empty(4)
+        feasible, _ = min_l1_line(up, nv, lo_, hi_, np.ones(4), np.zeros(4), x, l2, 0.0)
         for j in range(4):
-            if abs(nv[j]) > 1e-15:
-                bps[nb] = -tp[c[j]] / nv[j]
-                nb += 1
-        bps = np.sort(bps[:nb])
-        cand = np.empty(2 * nb + 3)
-        nc_ = 0
-        for j in range(nb):
-            cand[nc_] = bps[j]
-            nc_ += 1
-        cand[nc_] = zlo
-        cand[nc_ + 1] = zhi
-        nc_ += 2
-        if l2 > 0.0:
-            qa = 0.0
-            qb = 0.0
-            for jj in range(4):
-                qa += nv[jj] * nv[jj]
-                qb += tp[c[jj]] * nv[jj]
-            for piece in range(nb + 1):
-                left = bps[piece - 1] if piece > 0 else -1e300
-                right = bps[piece] if piece < nb else 1e300
-                mid = 0.5 * (max(left, -1e6) + min(right, 1e6))
-                slope = 0.0
-                for jj in range(4):
-                    v_ = tp[c[jj]] + mid * nv[jj]
-                    slope += nv[jj] if v_ > 0.0 else -nv[jj]
-                zs = -(slope + l2 * qb) / (l2 * qa)
-                cand[nc_] = min(max(zs, left), right)
-                nc_ += 1
-        best_z = 0.0
-        best_cost = np.inf
-        for j in range(nc_):
-            zc = cand[j]
-            if not np.isfinite(zc):
-                continue
-            if feasible:
-                zc = min(max(zc, zlo), zhi)
-            cost = 0.0
-            for jj in range(4):
-                v_ = tp[c[jj]] + zc * nv[jj]
-                cost += abs(v_) + 0.5 * l2 * v_ * v_
-            if not feasible:  # least box violation first
-                viol = 0.0
-                for jj in range(4):
-                    i = c[jj]
-                    viol += max(0.0, abs(tp[i] + zc * nv[jj]) - lim[i])
-                cost += 1e6 * viol
-            if cost < best_cost:
-                best_cost = cost
-                best_z = zc
-        for j in range(4):
-            out[c[j]] = tp[c[j]] + best_z * nv[j]
+            out[c[j]] = x[j]
         return feasible
     if k > 4:  # minimum-norm solution B^T (B B^T)^-1 tau on the live columns
         A = np.zeros((3, 3))
