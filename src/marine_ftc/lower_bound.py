@@ -58,6 +58,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from marine_ftc.controllers.allocation import min_l1_line
 from marine_ftc.disturbance import disturbance_at
 from marine_ftc.faults import fault_state
 from marine_ftc.vehicle import hydrodynamic_forces_vec
@@ -157,48 +158,46 @@ def null_space(G: np.ndarray, rtol: float = 1e-10) -> np.ndarray:
     return vt[rank:].T.copy()
 
 
+@njit(cache=True)
+def _min_l1_rows(Up, nvec, lo, hi, w, o, tol, U, cost, feas):
+    """:func:`~marine_ftc.controllers.allocation.min_l1_line` for every row (no l2 term)."""
+    nmax = 0.0
+    for i in range(nvec.shape[0]):
+        nmax = max(nmax, abs(nvec[i]))
+    for b in range(Up.shape[0]):
+        umax = 0.0
+        for i in range(Up.shape[1]):
+            umax = max(umax, abs(Up[b, i]))
+        ok, c = min_l1_line(Up[b], nvec, lo[b], hi[b], w[b], o[b], U[b], 0.0,
+                            tol * (1.0 + umax) / nmax)
+        feas[b] = ok
+        cost[b] = c if ok else np.inf
+
+
 def min_l1_on_line(Up, nvec, lo, hi, w, o, tol: float = 1e-9):
     """Exact ``min_z sum_i w_i |Up_i + z n_i - o_i|`` s.t. ``lo <= Up + z n <= hi``, batched.
 
-    ``Up, lo, hi, w, o``: (B, n) (``lo``/``hi`` may be infinite); ``nvec``: (n,).  The cost is
-    convex and piecewise linear in ``z``, so its minimum over the interval is at a breakpoint
-    ``(o_i - Up_i) / n_i`` clipped into the interval, or at an end.
-    Returns ``(U (B, n), cost (B,), feasible (B,))``; infeasible rows have cost ``inf``.
+    ``Up, lo, hi, w, o``: (B, n) (``lo``/``hi`` may be infinite); ``nvec``: (n,).  A thin
+    wrapper: each row is solved by the allocation kernel PEFC-FA uses,
+    :func:`~marine_ftc.controllers.allocation.min_l1_line` (convex piecewise linear cost: the
+    minimum over the feasible interval is at a breakpoint ``(o_i - Up_i) / n_i`` clipped into
+    it, or at an end).  A row counts as feasible when its ``z`` interval is non-empty up to
+    ``tol (1 + max_i |Up_i|) / max_i |n_i|``.
+    Returns ``(U (B, n), cost (B,), feasible (B,))``; infeasible rows have cost ``inf`` (and
+    ``U`` a best attempt outside the box).
     """
-    Up = np.asarray(Up, float)
-    B = Up.shape[0]
-    nz = np.abs(nvec) > 0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        a = (lo - Up) / np.where(nz, nvec, 1.0)
-        b = (hi - Up) / np.where(nz, nvec, 1.0)
-        zl = np.where(nvec > 0, a, b)
-        zh = np.where(nvec > 0, b, a)
-        bp = (o - Up) / np.where(nz, nvec, 1.0)
-    # a component the line does not move must already be inside its box
-    scale = 1.0 + np.abs(Up)
-    fixed_ok = np.all(nz | ((Up >= lo - tol * scale) & (Up <= hi + tol * scale)), axis=1)
-    zl = np.where(nz, zl, -np.inf)
-    zh = np.where(nz, zh, np.inf)
-    zlo = zl.max(axis=1)
-    zhi = zh.min(axis=1)
-    ztol = tol * (1.0 + np.abs(Up).max(axis=1)) / np.abs(nvec).max()
-    feasible = fixed_ok & (zlo <= zhi + ztol)
-    top = np.maximum(zlo, zhi)
-    bp = np.where(nz, bp, np.nan)
-    cand = np.concatenate([bp, zlo[:, None], zhi[:, None]], axis=1)
-    # non-finite candidates (unbounded ends, unused breakpoints) fall back to a finite one
-    ref = np.where(np.isfinite(zlo), zlo, np.where(np.isfinite(zhi), zhi, 0.0))
-    cand = np.where(np.isfinite(cand), cand, ref[:, None])
-    cand = np.clip(cand, zlo[:, None], top[:, None])
-    cand = np.where(np.isfinite(cand), cand, ref[:, None])
-    U = Up[:, None, :] + cand[:, :, None] * nvec[None, None, :]
-    cost = np.sum(w[:, None, :] * np.abs(U - o[:, None, :]), axis=2)
-    k = np.argmin(cost, axis=1)
-    rows = np.arange(B)
-    U = U[rows, k]
-    c = cost[rows, k]
-    c = np.where(feasible, c, np.inf)
-    return U, c, feasible
+    Up = np.ascontiguousarray(Up, dtype=float)
+    Bn = Up.shape
+
+    def rows(x):
+        return np.ascontiguousarray(np.broadcast_to(np.asarray(x, float), Bn))
+
+    U = np.empty(Bn)
+    cost = np.empty(Bn[0])
+    feas = np.empty(Bn[0], dtype=np.bool_)
+    _min_l1_rows(Up, np.ascontiguousarray(nvec, dtype=float), rows(lo), rows(hi), rows(w), rows(o),
+                 float(tol), U, cost, feas)
+    return U, cost, feas
 
 
 def _lp_blocks(G, tau, lo, hi, w, o, rmax=None):
