@@ -92,7 +92,16 @@ def test_loss_of_effectiveness_changes_only_the_command_reading():
     lb0 = lower_bound(line_scenario(10.0))
     lb = lower_bound(line_scenario(10.0, faults=[LossOfEffectiveness(thruster=2, zeta=0.5)]))
     assert lb.strict_applied == pytest.approx(lb0.strict_applied, rel=1e-9)
-    assert lb.strict_command > lb.strict_applied
+    # |theta_i| = |U_i| / zeta_i >= |U_i|, so the command reading is never the cheaper one; but
+    # it is not dearer here: pure surge has a flat set of L1-optimal splits, one of them leaves
+    # T2 idle, and the command-optimal allocation takes it at exactly the applied-optimal cost.
+    # "strict_command > strict_applied" would be an equality up to rounding: assert >= with a
+    # relative tolerance, the equality, and that T2 is not commanded.
+    assert lb.strict_command >= lb.strict_applied * (1.0 - 1e-12)
+    assert lb.strict_command == pytest.approx(lb.strict_applied, rel=1e-9)
+    theta = lb.thrust_command
+    assert np.abs(theta[:, 1]).max() <= 1e-9 * np.abs(theta).max()
+    assert lb.strict_command_per_thruster[1] <= 1e-9 * lb.strict_command
     assert lb.infeasible_intervals == []
     U = lb.thrust_command[0]  # command theta, (U = zeta theta)
     np.testing.assert_allclose(PAPER_G @ (U * [1, 0.5, 1, 1]), lb.tau_required[0], atol=1e-8)
@@ -122,7 +131,10 @@ def test_saturation_makes_an_interval_infeasible_and_its_deficit_is_paid_later()
     assert lb.infeasible_intervals == [(2.0, 4.0)]
     deficits = [e for e in lb.impulses if e.kind == "deficit"]
     assert len(deficits) == 1 and deficits[0].time == pytest.approx(4.0)
-    assert deficits[0].cost_applied > 0.0 and deficits[0].paid_at_applied >= 4.0
+    # paid at or after the need: both are sample index x Ts (monotone in the index), whereas
+    # "paid_at >= 4.0" would compare k Ts with a decimal that k Ts may miss by rounding
+    assert deficits[0].cost_applied > 0.0
+    assert deficits[0].paid_at_applied >= deficits[0].time
     assert lb.consistent_applied == pytest.approx(lb.strict_applied + deficits[0].cost_applied)
 
 
