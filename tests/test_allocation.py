@@ -295,6 +295,15 @@ def test_min_l1_on_line_is_the_kernel_row_by_row():
     np.testing.assert_array_equal(cost2[feas], cost[feas])
 
 
+def test_deprecated_import_path_is_the_same_objects():
+    from marine_ftc.controllers import allocation, fault_aware
+
+    for name in ("det3", "solve_min_l1", "allocate_fault_aware", "_solve_square", "_in_box",
+                 "_least_squares_few"):
+        assert getattr(fault_aware, name) is getattr(allocation, name)
+    assert callable(fault_aware.rls_update)
+
+
 # ----------------------------------------------------------------- PEFC-FA's arithmetic, frozen
 
 @njit(cache=False)

@@ -6,7 +6,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.optimize import linprog
 
-from marine_ftc.controllers.fault_aware import allocate_fault_aware, rls_update, solve_min_l1
+from marine_ftc.controllers.allocation import allocate_fault_aware, solve_min_l1
+from marine_ftc.controllers.fault_aware import rls_update
 from marine_ftc.scenario import builtin_scenario, validate_scenario
 from marine_ftc.simulate import simulate
 from marine_ftc.thrusters import PAPER_G
