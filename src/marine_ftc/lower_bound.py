@@ -19,7 +19,9 @@ Along a scenario's reference, on the controller sample grid ``t_j = j * sample_t
    zeta_i`` (a dead thruster, ``zeta_i = 0``, is commanded 0).
    For a vehicle whose ``G`` has a one-dimensional null space (the paper's four thrusters),
    ``U = G^+ tau + z n`` and the cost is convex piecewise linear in ``z``: the exact minimum is
-   at a breakpoint or an end of the feasible ``z`` interval (:func:`min_l1_on_line`).  Other
+   at a breakpoint or an end of the feasible ``z`` interval (:func:`min_l1_on_line`, a loop over
+   the samples of PEFC-FA's own kernel,
+   :func:`marine_ftc.controllers.allocation.min_l1_line`).  Other
    vehicles go to a batched linear program (scipy's HiGHS, :func:`min_l1_lp`), which the tests
    also use as the oracle of the exact solvers.
 3. **Infeasible samples** (no allocation produces ``tau_req``: the box is too small, or the

@@ -1,17 +1,27 @@
 """Thrust allocators: PEFC-FA's fault-aware allocation and the 1-D null-space L1 kernel.
 
-Allocation: the demanded force ``tau`` is produced by the thrusters believed to work,
-``B = G diag(zeta_hat)`` restricted to live columns, with the least sum of |command| (the
-command reading of "thrust output") subject to ``|theta_i| <= theta_max_i``:
+:func:`min_l1_line` is the one implementation of the one-dimensional null-space problem
+(``U = U_p + z n``, ``min_z sum_i w_i |U_i - o_i| + l2/2 sum_i (U_i - o_i)^2`` over the box
+``lo <= U <= hi``; the cost is convex piecewise linear, or quadratic, in ``z``, so its minimum
+over the feasible ``z`` interval is at a breakpoint, an end, or a piece's stationary point).
+Two users: PEFC-FA's allocation below (four live thrusters, symmetric box, unit weights, no
+offsets, a small l2 term) and the physical lower bound (:mod:`marine_ftc.lower_bound`:
+asymmetric boxes of faulty thrusters, weights ``1`` or ``1 / zeta``, offsets, no l2 term);
+see ``docs/pefc_fa.md`` and ``docs/lower_bound.md``.
+
+PEFC-FA's fault-aware allocation: the demanded force ``tau`` is produced by the thrusters
+believed to work, ``B = G diag(zeta_hat)`` restricted to live columns, with the least sum of
+|command| (the command reading of "thrust output") subject to ``|theta_i| <= theta_max_i``:
 
 - 3 live columns: the square system, unique solution;
 - 4 live columns (the paper's vehicle: a one-dimensional null space): ``theta = theta_p + z n``
-  and the cost is convex piecewise linear in ``z``; its minimum over the feasible ``z``
-  interval is at a breakpoint or an end, found exactly;
+  (``n`` from the cofactors of ``B``) and :func:`min_l1_line` finds the exact minimum;
 - more columns: the minimum-norm solution (then clipped), a documented simplification;
 - fewer than 3, or no feasible ``theta``: least violation with priorities: the lowest-priority
   axis of ``tau`` is scaled down (bisection) until the box is met, then the next; default
   priority surge > yaw > sway (weighing all axes alike drops surge and the vehicle stops).
+
+``marine_ftc.controllers.fault_aware`` re-exports these names (a deprecated import path).
 """
 
 from __future__ import annotations
