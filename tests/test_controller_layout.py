@@ -9,22 +9,13 @@ import numpy as np
 import pytest
 
 from marine_ftc.config.controllers import AOFCConfig, BaselineConfig, PEFCConfig, pefc_fa_defaults
-from marine_ftc.controllers.aofc import AOFCController
+from marine_ftc.controllers.aofc import AOFC_DIAG, AOFC_PARAMS, AOFC_STATE, AOFCController
 from marine_ftc.controllers.base import CompiledController
-from marine_ftc.controllers.baseline import BaselineController
+from marine_ftc.controllers.baseline import BASELINE_DIAG, BASELINE_PARAMS, BASELINE_STATE, BaselineController
 from marine_ftc.controllers.dispatch import KINDS, controller_step
 from marine_ftc.controllers.layout import (
-    AOFC_DIAG,
-    AOFC_PARAMS,
-    AOFC_STATE,
-    BASELINE_DIAG,
-    BASELINE_PARAMS,
-    BASELINE_STATE,
     HEADER,
     KINEMATIC_STATE,
-    PEFC_DIAG,
-    PEFC_PARAMS,
-    PEFC_STATE,
     STATUS_BAD_LAYOUT,
     STATUS_OK,
     STATUS_UNKNOWN_KIND,
@@ -33,6 +24,7 @@ from marine_ftc.controllers.layout import (
 )
 from marine_ftc.controllers.pefc import build_pefc, build_pefc_fa, build_pfc
 from marine_ftc.controllers.pefc.controller import pefc_dims
+from marine_ftc.controllers.pefc.layout import PEFC_DIAG, PEFC_PARAMS, PEFC_STATE
 from marine_ftc.controllers.registry import build_controller
 from marine_ftc.scenario import builtin_scenario, control_context
 

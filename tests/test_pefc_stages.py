@@ -6,8 +6,8 @@ import numpy as np
 
 from marine_ftc.config.controllers import PEFCConfig
 from marine_ftc.controllers.kinematic import KIN_SIZE, Kin
-from marine_ftc.controllers.layout import PEFC_PARAMS, PEFC_STATE
 from marine_ftc.controllers.pefc import build_pefc
+from marine_ftc.controllers.pefc.layout import PEFC_PARAMS, PEFC_STATE
 from marine_ftc.controllers.pefc.stages import (
     control_law,
     fault_factors,

@@ -41,14 +41,12 @@ from marine_ftc.controllers.base import CompiledController
 from marine_ftc.controllers.common import ControlContext, controller_dims, pack_controller
 from marine_ftc.controllers.kinematic import Kin, kinematic_step
 from marine_ftc.controllers.layout import (
-    AOFC_DIAG,
-    AOFC_N_REGRESSORS,
-    AOFC_PARAMS,
-    AOFC_STATE,
     HP,
     STATUS_BAD_LAYOUT,
     STATUS_OK,
+    Field,
     at,
+    controller_layouts,
     flag,
     packed_for,
     put,
@@ -58,6 +56,27 @@ from marine_ftc.controllers.layout import (
     view,
 )
 from marine_ftc.vehicle import hydrodynamic_forces
+
+# the named layouts of the flat arrays (rules: marine_ftc.controllers.layout)
+AOFC_N_REGRESSORS = 4
+AOFC_PARAMS, AOFC_STATE, AOFC_DIAG = controller_layouts(
+    "AOFC",
+    params=(Field("surface_gain", 3, "K = diag(k_s), 1/s"),
+            Field("rho0", 1, "lower bound of lambda_min(G zeta G^T)"),
+            Field("boundary_layer", 1, "eps, m/s"),
+            Field("adaptation_rate", 4, "gamma_j"),
+            Field("leakage", 4, "sigma_j"),
+            Field("model_compensation", 1, "add the nominal f_hat(Y)")),
+    state=(Field("k_hat", 4, "adaptive gains k_hat_j, N"),
+           # scratch (not state): lets a step allocate nothing
+           Field("scratch_kin", 15, "kinematic outputs", default=0.0),
+           Field("scratch_acc", 3, "accelerations", default=0.0),
+           Field("scratch_f", 3, "f_hat", default=0.0),
+           Field("scratch_tau", 3, "tau_n", default=0.0)),
+    diagnostics=(Field("k_hat", 4, labels=tuple(f"k_hat_{j}" for j in range(4))),
+                 Field("kappa_hat"), Field("s_norm"),
+                 Field("tau", 3, labels=("tau_u", "tau_v", "tau_r"))),
+)
 
 KIND = 2
 N_REGRESSORS = AOFC_N_REGRESSORS

@@ -26,13 +26,12 @@ from marine_ftc.controllers.base import CompiledController
 from marine_ftc.controllers.common import ControlContext, controller_dims, pack_controller
 from marine_ftc.controllers.kinematic import KIN_SIZE, Kin, kinematic_step
 from marine_ftc.controllers.layout import (
-    BASELINE_DIAG,
-    BASELINE_PARAMS,
-    BASELINE_STATE,
     HP,
     STATUS_BAD_LAYOUT,
     STATUS_OK,
+    Field,
     at,
+    controller_layouts,
     diag_at,
     flag,
     packed_for,
@@ -41,6 +40,20 @@ from marine_ftc.controllers.layout import (
     view,
 )
 from marine_ftc.vehicle import hydrodynamic_forces
+
+# the named layouts of the flat arrays (rules: marine_ftc.controllers.layout)
+BASELINE_PARAMS, BASELINE_STATE, BASELINE_DIAG = controller_layouts(
+    "Baseline",
+    params=(Field("velocity_gain", 3, "K_v, 1/s"),
+            Field("model_compensation", 1, "add the nominal f_hat(Y)"),
+            Field("integral_gain", 3, "K_i, 1/s^2"),
+            Field("integral_limit", 1, "clamp on |int Y_e dt|, m"),
+            Field("freeze_when_saturated", 1, "conditional-integration anti-windup")),
+    state=(Field("integral", 3, "int Y_e dt, m", default=0.0),
+           Field("saturated", 1, "1 if a thruster saturated at the last sample", default=0.0)),
+    diagnostics=(Field("tau", 3, labels=("tau_u", "tau_v", "tau_r")),
+                 Field("y_d", 3, labels=("u_d", "v_d", "r_d"))),
+)
 
 KIND = 0
 LAYOUTS = (BASELINE_PARAMS, BASELINE_STATE, BASELINE_DIAG)

@@ -22,8 +22,8 @@ import numpy as np
 from marine_ftc.config.controllers import FaultAwareConfig, PEFCConfig, printed_config
 from marine_ftc.controllers.base import CompiledController
 from marine_ftc.controllers.common import ControlContext, controller_dims, pack_controller
-from marine_ftc.controllers.layout import PEFC_DIAG, PEFC_PARAMS, PEFC_STATE, PEFC_SWITCHES
 from marine_ftc.controllers.pefc.kernel import KIND, pefc_step
+from marine_ftc.controllers.pefc.layout import PEFC_DIAG, PEFC_PARAMS, PEFC_STATE, PEFC_SWITCHES
 from marine_ftc.controllers.rbf import grid_centers
 
 LAYOUTS = (PEFC_PARAMS, PEFC_STATE, PEFC_DIAG)

@@ -12,8 +12,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from marine_ftc.controllers.fault_aware import allocate_fault_aware, rls_update
-from marine_ftc.controllers.layout import HP, KS, PEFC_PARAMS, PEFC_STATE, flag, value, view
+from marine_ftc.controllers.allocation import allocate_fault_aware
+from marine_ftc.controllers.fault_aware import rls_update
+from marine_ftc.controllers.layout import HP, KS, flag, value, view
+from marine_ftc.controllers.pefc.layout import PEFC_PARAMS, PEFC_STATE
 from marine_ftc.controllers.projection import log_projection_inverse
 from marine_ftc.vehicle import hydrodynamic_forces
 

@@ -19,9 +19,6 @@ from marine_ftc.controllers.kinematic import KIN_SIZE, Kin, kinematic_step
 from marine_ftc.controllers.layout import (
     HP,
     KS,
-    PEFC_DIAG,
-    PEFC_PARAMS,
-    PEFC_STATE,
     STATUS_BAD_LAYOUT,
     STATUS_OK,
     flag,
@@ -37,6 +34,7 @@ from marine_ftc.controllers.pefc.fault_aware_stages import (
     hold_latched_at_zero,
     identify_effectiveness,
 )
+from marine_ftc.controllers.pefc.layout import PEFC_DIAG, PEFC_PARAMS, PEFC_STATE
 from marine_ftc.controllers.pefc.stages import (
     control_law,
     event_trigger,

@@ -16,8 +16,9 @@ import numpy as np
 from numba import njit
 
 from marine_ftc.controllers.kinematic import Kin
-from marine_ftc.controllers.layout import HP, PEFC_PARAMS, PEFC_STATE, at, flag, value, view
+from marine_ftc.controllers.layout import HP, at, flag, value, view
 from marine_ftc.controllers.observer import levant_step, levant_step_implicit, tsmo_propagate
+from marine_ftc.controllers.pefc.layout import PEFC_PARAMS, PEFC_STATE
 from marine_ftc.controllers.projection import log_projection, log_projection_inverse
 from marine_ftc.controllers.rbf import mlp_rate, rbf_phi
 from marine_ftc.controllers.trigger import trigger_update

@@ -1,0 +1,71 @@
+"""The named layouts of PEFC's flat arrays (parameters, state, diagnostics); see
+:mod:`marine_ftc.controllers.layout` for the rules."""
+
+from __future__ import annotations
+
+from marine_ftc.controllers.layout import Field, controller_layouts
+
+#: repair switches in RepairsConfig, packed as fields ``sw_<name>`` (docs/interpretation.md)
+PEFC_SWITCHES = ("up_sign", "delta_force_domain", "leakage_sign", "fault_drive_sign",
+                 "zeta_hat_bounds", "robust_term_sign", "observer_applied_input",
+                 "observer_lumped_f", "observer_substeps", "observer_antiwindup",
+                 "virtual_input_clip", "exact_projection_inverse", "observer_h_bound",
+                 "compensation_filter")
+PEFC_PARAMS, PEFC_STATE, PEFC_DIAG = controller_layouts(
+    "PEFC",
+    params=(
+        # observer (Eqs. 22-24) and Levant's differentiator (Lemma 1)
+        Field("obs_b", 3, "E = diag(b), Eq. 22"), Field("obs_eps", 3, "eps_i, Eq. 23"),
+        Field("obs_gamma", 3, "switching gains, Eq. 23"), Field("obs_eta", 1, "Eq. 22"),
+        Field("obs_zeta", 1, "H_hat rate, Eq. 24"), Field("obs_substeps", 1, "sub-steps (R9)"),
+        Field("lev_L", 1), Field("lev_lambda1", 1), Field("lev_lambda0", 1),
+        # control law (Eq. 44) and MLP (Eq. 46)
+        Field("delta", 3, "delta_1..3, Eq. 44"), Field("mlp_a", 3, "a_i, Eq. 46"),
+        Field("mlp_chi", 3, "chi_i, Eq. 46"),
+        # event trigger (Eqs. 47-48)
+        Field("trig_enabled"), Field("trig_d"), Field("trig_m"), Field("trig_vector"),
+        Field("trig_relative_to_held"),
+        *(Field(f"sw_{name}") for name in PEFC_SWITCHES),
+        Field("fault_compensation", 1, "keep the -G+ G zeta_hat / sigma term of Eq. 44"),
+        Field("d_hat_limit", 3, "R10"), Field("lev_implicit", 1, "implicit differentiator"),
+        Field("h_leakage", 1, "R13 (0 as printed)"), Field("h_max", 1, "R13 (inf as printed)"),
+        Field("filter_time_constant", 1, "R14, s"),
+        # RBF (Eq. 40)
+        Field("rbf_n_centres"), Field("rbf_width"), Field("rbf_centres", "3 * nc"),
+        # per thruster
+        Field("sigma", "n", "Eqs. 17, 44"), Field("fault_gamma", "n", "gamma_i, Eq. 45"),
+        Field("fault_psi", "n", "psi_i, Eq. 45"),
+        # PEFC-FA (docs/pefc_fa.md)
+        Field("fa_identification"), Field("fa_allocation"), Field("fa_dead_latch"),
+        Field("fa_observer_uses_identified"), Field("fa_forgetting"), Field("fa_p0"),
+        Field("fa_p_max"), Field("fa_bias_scale"), Field("fa_zeta_dead"),
+        Field("fa_latch_samples"), Field("fa_commanded_min"),
+        Field("fa_priority", 3, "axes 0 surge, 1 sway, 2 yaw, highest first"),
+        Field("fa_zeta_floor"), Field("fa_l2_weight"), Field("fa_bias_limit"),
+        Field("fa_excitation_min"),
+    ),
+    state=(
+        Field("y_hat", 3, "observer's Y_hat (Eq. 21)", default=0.0),
+        Field("d_hat", 3, "D_hat (Eq. 23)", default=0.0),
+        Field("h_hat", 1, "H_hat (Eq. 24)", default=0.0),
+        Field("lev_z0", 3, "differentiator z0 per axis", default=0.0),
+        Field("lev_z1", 3, "differentiator z1 per axis", default=0.0),
+        Field("theta_hat", 3, "MLP Theta_hat (Eq. 46)"),
+        Field("d_mean", 3, "mean D_hat over the previous sample", default=0.0),
+        Field("d_filt", 3, "low-passed D_hat (R14)", default=0.0),
+        Field("zeta_hat", "n", "fault factors (Eq. 45)"),
+        Field("theta_held", "n", "virtual input held by the trigger", default=0.0),
+        Field("applied", "n", "applied (saturated) command", default=0.0),
+        Field("rls_theta", "m", "PEFC-FA: effectiveness (n) and bias (3)"),
+        Field("rls_P", "m * m", "PEFC-FA: RLS covariance"),
+        Field("latch_count", "n", "PEFC-FA: samples below zeta_dead", default=0.0),
+        Field("latched", "n", "PEFC-FA: 1 for a thruster dropped as dead", default=0.0),
+        Field("applied_before", "n", "PEFC-FA: applied command one sample earlier", default=0.0),
+    ),
+    diagnostics=(
+        Field("D_hat", 3, labels=("D_hat_u", "D_hat_v", "D_hat_r")), Field("H_hat"),
+        Field("Theta_hat", 3), Field("phi"), Field("n_events"), Field("allocation_status"),
+        Field("zeta_hat", "n"), Field("theta_virtual", "n"), Field("law", "n"),
+        Field("event", "n"), Field("zeta_id", "n"), Field("latched", "n"),
+    ),
+)
