@@ -463,7 +463,7 @@ def _checking_gains_of(monkeypatch, name: str, calls: list):
         ctrl = data["controller"]
         calls.append((ctrl["name"], ctrl["variant"]))
         if ctrl["name"] == name:
-            raise ConfigError(f"controller.{name}.gamma", "has 3 entries for 4 thrusters")
+            raise ConfigError(f"controller.{name}.fault_rate", "has 3 entries for 4 thrusters")
         return real(data)
 
     monkeypatch.setattr(plan_mod, "validate_scenario", validate)
@@ -480,14 +480,14 @@ def test_every_controller_is_checked_against_the_base_before_any_run(tmp_path, m
         validate_campaign(tomllib.loads(text))
     assert ("baseline", None) in calls and ("pefc", "printed") in calls
     assert exc.value.lines == (
-        "controllers[1]: grid point 0 makes an invalid scenario: controller.pefc.gamma: "
+        "controllers[1]: grid point 0 makes an invalid scenario: controller.pefc.fault_rate: "
         "has 3 entries for 4 thrusters (controller 'printed')",
     )
     # a key of the campaign that sets the field is named first
-    fixed = text.replace("[fixed]\n", '[fixed]\n"controller.pefc.gamma" = [1.0, 2.0, 3.0]\n')
+    fixed = text.replace("[fixed]\n", '[fixed]\n"controller.pefc.fault_rate" = [1.0, 2.0, 3.0]\n')
     with pytest.raises(ConfigError) as exc:
         validate_campaign(tomllib.loads(fixed))
-    assert exc.value.field == "fixed.controller.pefc.gamma"
+    assert exc.value.field == "fixed.controller.pefc.fault_rate"
     assert "(controller 'printed')" in exc.value.lines[0]
     # the CLI exits 2 before any run
     p = tmp_path / "c.toml"
@@ -510,14 +510,28 @@ def test_a_problem_of_every_controller_is_not_put_on_one(monkeypatch):
 
 def test_a_wrong_gain_exits_2_before_any_run(tmp_path):
     text = CAMPAIGN.replace('controllers = ["baseline"]', 'controllers = ["pefc"]').format(runs=2)
-    text = text.replace("[fixed]\n", '[fixed]\n"controller.pefc.gamma" = [10.0, 150.0, 20.0]\n')
+    text = text.replace("[fixed]\n", '[fixed]\n"controller.pefc.fault_rate" = [10.0, 150.0, 20.0]\n')
     p = tmp_path / "c.toml"
     p.write_text(text)
     r = CliRunner().invoke(app, ["campaign", str(p), "--out", str(tmp_path / "o"), "--workers", "0"])
     assert r.exit_code == 2, r.output
     first = r.output.splitlines()[0]
-    assert first.startswith("error: fixed.controller.pefc.gamma: grid point 0 makes an invalid")
+    assert first.startswith("error: fixed.controller.pefc.fault_rate: grid point 0 makes an invalid")
     assert "(controller 'pefc')" in first
     assert not (tmp_path / "o" / "runs").exists()
     # the same gains do not concern a campaign that does not run PEFC
     validate_campaign(tomllib.loads(text.replace('controllers = ["pefc"]', 'controllers = ["baseline"]')))
+
+
+def test_a_renamed_gain_key_in_a_campaign_path_still_works_with_a_warning():
+    """controller.pefc.gamma (the paper's symbol, reused three times) is now fault_rate."""
+    from marine_ftc.config.controllers import current_path
+
+    with pytest.warns(FutureWarning, match="'gamma' is now 'fault_rate'"):
+        assert current_path("controller.pefc.gamma") == "controller.pefc.fault_rate"
+    with pytest.warns(FutureWarning, match="'zeta' is now 'h_rate'"):
+        assert current_path("controller.pefc_fa.observer.zeta") == "controller.pefc_fa.observer.h_rate"
+    with pytest.warns(FutureWarning):
+        assert current_path("controller.pefc.psi[2]") == "controller.pefc.fault_leakage[2]"
+    assert current_path("controller.aofc.adaptation_rate") == "controller.aofc.adaptation_rate"
+    assert current_path("vehicle.initial_state.psi") == "vehicle.initial_state.psi"

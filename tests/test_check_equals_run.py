@@ -40,20 +40,20 @@ def mutate(d: dict, path: str, value) -> dict:
 
 #: (mutation of the 5-thruster scenario, controller, expected first line)
 CASES = [
-    ({}, "pefc", "controller.pefc.gamma: has 6 entries for 5 thrusters"),
-    ({}, "pefc-fa", "controller.pefc_fa.gamma: has 6 entries for 5 thrusters"),
-    ({"controller.pefc.gamma": 10.0, "controller.pefc.sigma": [0.1] * 4}, "pfc",
+    ({}, "pefc", "controller.pefc.fault_rate: has 6 entries for 5 thrusters"),
+    ({}, "pefc-fa", "controller.pefc_fa.fault_rate: has 6 entries for 5 thrusters"),
+    ({"controller.pefc.fault_rate": 10.0, "controller.pefc.sigma": [0.1] * 4}, "pfc",
      "controller.pefc.sigma: has 4 entries for 5 thrusters"),
-    ({"controller.pefc.gamma": 10.0, "controller.pefc.psi": [0.01, 0.01, -1.0, 0.01, 0.01]}, "pefc",
-     "controller.pefc.psi[2]: must be > 0"),
-    ({"controller.pefc.gamma": 10.0, "controller.pefc.observer.b": [1.0, 0.0, 1.0]}, "pefc",
+    ({"controller.pefc.fault_rate": 10.0, "controller.pefc.fault_leakage": [0.01, 0.01, -1.0, 0.01, 0.01]}, "pefc",
+     "controller.pefc.fault_leakage[2]: must be > 0"),
+    ({"controller.pefc.fault_rate": 10.0, "controller.pefc.observer.b": [1.0, 0.0, 1.0]}, "pefc",
      "controller.pefc.observer.b[1]: must be > 0"),
-    ({"controller.pefc.gamma": 10.0, "controller.pefc.fault_aware.priority": ["surge", "surge", "yaw"]},
+    ({"controller.pefc.fault_rate": 10.0, "controller.pefc.fault_aware.priority": ["surge", "surge", "yaw"]},
      "pefc", "controller.pefc.fault_aware.priority: must name surge, sway and yaw once each"),
     ({"controller.aofc.adaptation_rate": [1e4] * 4, "controller.aofc.leakage": [0.02] * 4}, "aofc",
      "controller.aofc.adaptation_rate[0]: adaptation_rate[0] * leakage[0] * sample_time = 2 >= 1"),
     ({"controller.variant": "printed"}, "aofc", "controller.variant: controller 'aofc' has no variant"),
-    ({"controller.variant": "literal", "controller.pefc.gamma": 10.0}, "pefc",
+    ({"controller.variant": "literal", "controller.pefc.fault_rate": 10.0}, "pefc",
      "controller.variant: unknown variant 'literal' (repaired|printed)"),
 ]
 
@@ -82,7 +82,7 @@ def test_the_scenarios_own_controller_is_checked_without_an_option(tmp_path):
     d = mutate(five_thrusters(), "controller.name", "pefc")
     with pytest.raises(ConfigError) as info:
         validate_scenario(d)
-    assert info.value.field == "controller.pefc.gamma"
+    assert info.value.field == "controller.pefc.fault_rate"
     d = mutate(d, "controller.name", "aofc")  # aofc has no per-thruster gains: it can run
     sc = validate_scenario(d)
     with pytest.raises(ConfigError, match="6 entries for 5 thrusters"):
@@ -95,7 +95,7 @@ def test_every_problem_gets_its_own_line(tmp_path):
     f.write_text(tomlkit.dumps(d))
     out = runner.invoke(app, ["check", str(f)]).output.splitlines()
     assert out == ["error: controller.pefc.sigma: has 3 entries for 5 thrusters",
-                   "error: controller.pefc.gamma: has 6 entries for 5 thrusters"]
+                   "error: controller.pefc.fault_rate: has 6 entries for 5 thrusters"]
 
 
 def test_a_campaign_whose_controller_cannot_run_exits_2_before_any_run(tmp_path):
@@ -108,6 +108,23 @@ def test_a_campaign_whose_controller_cannot_run_exits_2_before_any_run(tmp_path)
     result = runner.invoke(app, ["campaign", str(camp), "--out", str(out), "--workers", "0",
                                  "--no-progress"])
     assert result.exit_code == 2, result.output
-    assert "controller.pefc.gamma" in result.output and "6 entries for 5 thrusters" in result.output
+    assert "controller.pefc.fault_rate" in result.output and "6 entries for 5 thrusters" in result.output
     assert "Traceback" not in result.output
     assert not (out / "runs.parquet").exists() and not list(out.glob("**/*.parquet"))
+
+
+def test_renamed_gain_keys_are_read_under_their_old_names_with_a_warning():
+    """The paper's symbols reused for other things (gamma three times, zeta, chi, psi) were
+    renamed; a scenario written with the old keys still loads, and says the new ones."""
+    from marine_ftc.config import ObserverConfig, PEFCConfig
+
+    with pytest.warns(FutureWarning, match="'gamma' is deprecated, use 'fault_rate'"):
+        cfg = PEFCConfig.model_validate({"gamma": 5.0, "psi": 0.02, "chi": [0.1, 0.1, 0.1]})
+    assert (cfg.fault_rate, cfg.fault_leakage, cfg.mlp_leakage) == (5.0, 0.02, (0.1, 0.1, 0.1))
+    with pytest.warns(FutureWarning, match="'zeta' is deprecated, use 'h_rate'"):
+        obs = ObserverConfig.model_validate({"gamma": [1.0, 1.0, 1.0], "zeta": 0.3})
+    assert obs.switching_gain == (1.0, 1.0, 1.0) and obs.h_rate == 0.3
+    with pytest.raises(ValueError, match="give only 'fault_rate'"):
+        PEFCConfig.model_validate({"gamma": 5.0, "fault_rate": 5.0})
+    exported = to_toml(builtin_scenario("paper"))
+    assert "fault_rate" in exported and "\ngamma" not in exported

@@ -44,7 +44,7 @@ def context(n: int):
 
 
 def _per_thruster(cfg: PEFCConfig, n: int) -> PEFCConfig:
-    return cfg.model_copy(update={"gamma": list(np.linspace(10.0, 150.0, n))})
+    return cfg.model_copy(update={"fault_rate": list(np.linspace(10.0, 150.0, n))})
 
 
 def controllers(n: int):

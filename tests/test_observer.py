@@ -125,7 +125,7 @@ def run_observer(D_kind, T=15.0, n_sub=None, predictive=True, h_bound=True):
     """
     b = np.array(OBS.b)
     eps = np.array(OBS.epsilon)
-    gam = np.array(OBS.gamma)
+    gam = np.array(OBS.switching_gain)
     n_sub = OBS.substeps if n_sub is None else n_sub
     h_leak = OBS.h_leakage if h_bound else 0.0
     h_max = OBS.h_max if h_bound else np.inf
@@ -151,7 +151,7 @@ def run_observer(D_kind, T=15.0, n_sub=None, predictive=True, h_bound=True):
             w[i] = Z[i, 1]
         D_ref = D_mean.copy() if predictive else D_hat.copy()
         tsmo_propagate(delta, w, D_ref, D_hat, H, Y_hat, a, D_mean, b, eps, gam, OBS.eta,
-                       OBS.zeta, TS, n_sub, predictive, h_leak, h_max)
+                       OBS.h_rate, TS, n_sub, predictive, h_leak, h_max)
         out[j] = D_hat
         Hs[j] = H[0]
         # exact plant step over [tj, tj + TS]

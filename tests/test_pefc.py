@@ -171,7 +171,7 @@ def test_printed_variant_divergence_is_reported():
     """A printed run that does blow up (zeta_hat leakage psi = 10 grows like e^(10 t))."""
     d = builtin_scenario("paper").model_dump(mode="json")
     d["simulation"]["duration"] = 120.0
-    d["controller"]["pefc"]["psi"] = 10.0
+    d["controller"]["pefc"]["fault_leakage"] = 10.0
     res = simulate(validate_scenario(d), controller="pefc", variant="printed")
     assert res.diverged
     assert res.divergence_signal.startswith("controller.") or res.divergence_signal in (
@@ -185,8 +185,8 @@ def test_printed_variant_divergence_is_reported():
 def test_printed_variant_never_raises_for_any_gains(psi, chi, a_scale, eps_scale, seed):
     d = copy.deepcopy(scenario_dict("paper", 20.0))
     p = d["controller"]["pefc"]
-    p["psi"] = psi
-    p["chi"] = [chi] * 3
+    p["fault_leakage"] = psi
+    p["mlp_leakage"] = [chi] * 3
     p["a"] = [x * a_scale for x in p["a"]]
     p["observer"]["epsilon"] = [x * eps_scale for x in p["observer"]["epsilon"]]
     d["simulation"]["seed"] = seed

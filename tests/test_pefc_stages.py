@@ -34,8 +34,8 @@ def test_fault_factor_stage_eq45_by_hand():
     ts = CTX.sample_time
     minv = 1.0 / min(CTX.plant[:3])
     gnorm = np.linalg.norm(CTX.G, axis=0)
-    gamma = np.asarray(PEFCConfig().gamma)
-    psi = PEFCConfig().psi
+    gamma = np.asarray(PEFCConfig().fault_rate)
+    psi = PEFCConfig().fault_leakage
     expect = np.array([1.0, 0.9, 0.5, 0.2]) + ts * (gamma * 0.5 * minv * gnorm * CTX.theta_max
                                                     - psi * np.array([1.0, 0.9, 0.5, 0.2]))
     np.testing.assert_allclose(sf["zeta_hat"], np.clip(expect, 0.0, 1.0), rtol=1e-12)

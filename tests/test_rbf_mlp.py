@@ -73,7 +73,7 @@ def test_mlp_rate_is_eq46(a, phi, ye, chi, theta, sign):
 
 
 def simulate_theta(leak_sign, ye_seq, phi_seq, axis=0, theta0=None):
-    a, chi = CFG.a[axis], CFG.chi[axis]
+    a, chi = CFG.a[axis], CFG.mlp_leakage[axis]
     th = CFG.theta_hat0 if theta0 is None else theta0
     out = np.empty(len(ye_seq))
     for k, (ye, phi) in enumerate(zip(ye_seq, phi_seq, strict=True)):
@@ -102,7 +102,7 @@ def test_theta_hat_with_leakage_stays_bounded(seed, ye_max, axis, theta0):
     n = 30000  # 300 s = 6 leakage time constants (1/chi = 50 s)
     ye, phi = bounded_inputs(seed, n, ye_max)
     th = simulate_theta(-1.0, ye, phi, axis, theta0)
-    a, chi = CFG.a[axis], CFG.chi[axis]
+    a, chi = CFG.a[axis], CFG.mlp_leakage[axis]
     bound = max(theta0, a * phi.max() ** 2 * ye_max**2 / chi)
     assert np.all(np.isfinite(th))
     assert th.min() >= 0.0
@@ -117,7 +117,7 @@ def test_theta_hat_printed_leakage_grows_exponentially():
     ye, phi = bounded_inputs(1, n, 0.1)
     rep = simulate_theta(-1.0, ye, phi, theta0=1.0)
     prt = simulate_theta(+1.0, ye, phi, theta0=1.0)
-    chi = CFG.chi[0]
+    chi = CFG.mlp_leakage[0]
     t = (np.arange(n) + 1) * TS
     # growth rate between 100 s and 300 s
     i1, i2 = np.searchsorted(t, 100.0), n - 1
@@ -131,6 +131,6 @@ def test_theta_hat_printed_leakage_grows_even_without_error():
     """With Y_e = 0 the printed law is dTheta/dt = chi Theta: pure exponential, rate chi."""
     n = 20000
     th = simulate_theta(+1.0, np.zeros(n), np.ones(n), theta0=1.0)
-    assert th[-1] == pytest.approx((1.0 + TS * CFG.chi[0]) ** n, rel=1e-9)
+    assert th[-1] == pytest.approx((1.0 + TS * CFG.mlp_leakage[0]) ** n, rel=1e-9)
     rep = simulate_theta(-1.0, np.zeros(n), np.ones(n), theta0=1.0)
-    assert rep[-1] == pytest.approx((1.0 - TS * CFG.chi[0]) ** n, rel=1e-9)
+    assert rep[-1] == pytest.approx((1.0 - TS * CFG.mlp_leakage[0]) ** n, rel=1e-9)

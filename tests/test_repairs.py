@@ -179,7 +179,7 @@ def test_R3_theta_hat_grows_exponentially_without_it():
     """R3: Eq. 46 printed +chi Theta_hat: Theta_hat grows like exp(chi t) once Y_e is small;
     repaired (-chi) it decays."""
     on, off = pair("paper-fault-free", 30.0, "leakage_sign")
-    chi = CFG.chi[0]
+    chi = CFG.mlp_leakage[0]
 
     def rate(ds):
         t, th = ds["time"].values, diag(ds, "Theta_hat_1")
@@ -294,7 +294,7 @@ def test_R8_observer_with_F_misses_the_damping():
 
 def _synthetic_observer(n_sub, predictive, D=(0.3, -0.2, 0.1), T=5.0, ts=0.01):
     """dY/dt = a + D on 3 axes, observer run as pefc_step runs it (see tests/test_observer.py)."""
-    b, eps, gam = np.array(OBS.b), np.array(OBS.epsilon), np.array(OBS.gamma)
+    b, eps, gam = np.array(OBS.b), np.array(OBS.epsilon), np.array(OBS.switching_gain)
     D = np.asarray(D, float)
     Y, Y_hat = np.zeros(3), np.zeros(3)
     D_hat, D_mean, H, Z = np.zeros(3), np.zeros(3), np.zeros(1), np.zeros((3, 2))
@@ -310,7 +310,7 @@ def _synthetic_observer(n_sub, predictive, D=(0.3, -0.2, 0.1), T=5.0, ts=0.01):
                 w[i] = Z[i, 1]
             D_ref = D_mean.copy() if predictive else D_hat.copy()
             tsmo_propagate(delta, w, D_ref, D_hat, H, Y_hat, a, D_mean, b, eps, gam, OBS.eta,
-                           OBS.zeta, ts, n_sub, predictive, OBS.h_leakage, OBS.h_max)
+                           OBS.h_rate, ts, n_sub, predictive, OBS.h_leakage, OBS.h_max)
             Y = Y + ts * (a + D)
             err.append(np.abs(D_hat - D).max())
     return np.array(err)

@@ -23,6 +23,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from marine_ftc.campaign.paths import _flatten, parse_path
+from marine_ftc.config.controllers import current_path
 from marine_ftc.controllers import controller_names
 from marine_ftc.errors import ConfigError
 from marine_ftc.faults import FAULT_KINDS
@@ -134,6 +135,11 @@ class Draw(BaseModel):
     model_config = _cfg
     path: str
     dist: Literal["uniform", "loguniform", "normal", "integers", "choice"]
+
+    @field_validator("path", mode="before")
+    @classmethod
+    def _current(cls, v):
+        return current_path(v) if isinstance(v, str) else v
     low: float | None = None
     high: float | None = None
     mean: float | None = None
@@ -236,7 +242,7 @@ class Campaign(BaseModel):
     @field_validator("fixed", "grid", mode="before")
     @classmethod
     def _paths(cls, v):
-        return _flatten(v) if isinstance(v, dict) else v
+        return {current_path(k): x for k, x in _flatten(v).items()} if isinstance(v, dict) else v
 
     @model_validator(mode="after")
     def _consistent(self):

@@ -43,8 +43,8 @@ def _six_thrusters() -> Scenario:
     a, b = 0.5 * math.sqrt(2), 0.4 * math.sqrt(2)
     G = [[a, a, -a, -a, 1.0, 0.0], [a, -a, a, -a, 0.0, 1.0], [b, -b, -b, b, 0.0, 0.3]]
     gamma = [10.0, 150.0, 20.0, 100.0, 10.0, 10.0]  # the paper's four, then the added two
-    ctrl = ControllerConfig(pefc=PEFCConfig(gamma=gamma),
-                            pefc_fa=pefc_fa_defaults().model_copy(update={"gamma": gamma}))
+    ctrl = ControllerConfig(pefc=PEFCConfig(fault_rate=gamma),
+                            pefc_fa=pefc_fa_defaults().model_copy(update={"fault_rate": gamma}))
     return _paper(name="six-thrusters", description="the paper's vehicle with a surge and a sway "
                   "thruster added; the paper's faults", thrusters=ThrusterConfig(G=G),
                   controller=ctrl)

@@ -8,6 +8,7 @@ because both call :func:`controller_problems`.
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable
 from typing import Literal, NamedTuple
 
@@ -18,6 +19,49 @@ from marine_ftc.config.base import Triple
 from marine_ftc.config.sections import KinematicConfig
 
 Problems = list[tuple[str, str]]  # (field relative to the controller's section, problem)
+
+
+#: keys renamed because they reused one of the paper's symbols for something else (zeta, chi,
+#: psi and three gammas): old key -> new key, per model; the old keys are read, with a warning
+RENAMED = {
+    "ObserverConfig": {"gamma": "switching_gain", "zeta": "h_rate"},
+    "PEFCConfig": {"gamma": "fault_rate", "psi": "fault_leakage", "chi": "mlp_leakage"},
+}
+
+
+#: the controller sections whose gains are a PEFCConfig
+_PEFC_SECTIONS = ("pefc", "pefc_fa")
+
+
+def current_path(path: str) -> str:
+    """A dotted scenario path with any renamed PEFC key replaced by its new name (campaign
+    files may still say ``controller.pefc.gamma``); a warning says the new name."""
+    parts = path.split(".")
+    if len(parts) >= 3 and parts[0] == "controller" and parts[1] in _PEFC_SECTIONS:
+        key, rest = (parts[2], 3) if parts[2] != "observer" else (parts[3] if len(parts) > 3 else "", 4)
+        model = "PEFCConfig" if parts[2] != "observer" else "ObserverConfig"
+        name, bracket, index = key.partition("[")
+        new = RENAMED[model].get(name)
+        if new is not None:
+            warnings.warn(f"campaign path '{path}' uses a deprecated key: '{name}' is now '{new}'",
+                          FutureWarning, stacklevel=2)
+            parts[rest - 1] = new + bracket + index
+            return ".".join(parts)
+    return path
+
+
+def _renamed(model: str, data):
+    """Accept a renamed key under its old name (deprecated, a FutureWarning says the new one)."""
+    if not isinstance(data, dict):
+        return data
+    data = dict(data)
+    for old, new in RENAMED[model].items():
+        if old in data:
+            if new in data:
+                raise ValueError(f"'{old}' is the old name of '{new}': give only '{new}'")
+            warnings.warn(f"[{model}] key '{old}' is deprecated, use '{new}'", FutureWarning, stacklevel=2)
+            data[new] = data.pop(old)
+    return data
 
 
 def _positive(value, name: str) -> list[tuple[str, str]]:
@@ -130,11 +174,18 @@ class ObserverConfig(BaseModel):
     """Terminal sliding-mode observer (paper's observer table) and its differentiator."""
 
     model_config = _cfg
+
+    @model_validator(mode="before")
+    @classmethod
+    def _old_keys(cls, data):
+        return _renamed("ObserverConfig", data)
+
     b: Triple = Field(default=(1.13, 1.52, 1.52), description="E = diag(b_1..b_3), Eq. 22")
     epsilon: Triple = Field(default=(100.0, 112.0, 120.0), description="eps_i, Eq. 23")
-    gamma: Triple = Field(default=(0.2, 0.8, 0.8), description="switching gains gamma_i, Eq. 23")
+    switching_gain: Triple = Field(default=(0.2, 0.8, 0.8),
+                                   description="switching gains (the paper's gamma_i), Eq. 23")
     eta: float = Field(default=1.36, gt=1.0, lt=2.0, description="exponent, 1 < eta < 2 (Eq. 22)")
-    zeta: float = Field(default=0.1, gt=0, description="H_hat adaptation rate (table's zeta), Eq. 24")
+    h_rate: float = Field(default=0.1, gt=0, description="H_hat adaptation rate (the table's zeta), Eq. 24")
     substeps: int = Field(default=10, ge=1, le=1000, description="observer sub-steps per sample (repair)")
     differentiator_L: float = Field(default=100.0, gt=0, description="Levant: bound on |d2 Delta/dt2|, m/s^3")
     differentiator_lambda1: float = Field(default=1.5, gt=0, description="Levant sqrt gain factor")
@@ -220,13 +271,21 @@ class PEFCConfig(BaseModel):
     """PEFC gains (paper's controller table) and options."""
 
     model_config = _cfg
+
+    @model_validator(mode="before")
+    @classmethod
+    def _old_keys(cls, data):
+        return _renamed("PEFCConfig", data)
+
     delta: Triple = Field(default=(12000.0, 10000.0, 16000.0), description="delta_1..3, Eq. 44")
     sigma: float | list[float] = Field(default=0.1, description="sigma_i (per thruster), Eqs. 17, 44")
     a: Triple = Field(default=(0.005, 0.0005, 0.05), description="MLP gains a_i, Eqs. 42, 46")
-    chi: Triple = Field(default=(0.02, 0.02, 0.02), description="Theta_hat leakage chi_i, Eq. 46")
-    gamma: float | list[float] = Field(default=[10.0, 150.0, 20.0, 100.0],
-                                       description="zeta_hat rates gamma_i ('y_i'), Eq. 45")
-    psi: float | list[float] = Field(default=0.01, description="zeta_hat leakage psi_i, Eq. 45")
+    mlp_leakage: Triple = Field(default=(0.02, 0.02, 0.02),
+                                description="Theta_hat leakage (the paper's chi_i), Eq. 46")
+    fault_rate: float | list[float] = Field(default=[10.0, 150.0, 20.0, 100.0],
+                                            description="zeta_hat rates (the paper's gamma_i, 'y_i'), Eq. 45")
+    fault_leakage: float | list[float] = Field(default=0.01,
+                                               description="zeta_hat leakage (the paper's psi_i), Eq. 45")
     zeta_hat0: float = Field(default=1.0, ge=0, le=1, description="initial zeta_hat (healthy)")
     theta_hat0: float = Field(default=0.0, ge=0, description="initial Theta_hat")
     fault_compensation: bool = Field(default=True, description="keep the -G+ G zeta_hat / sigma term")
@@ -239,11 +298,11 @@ class PEFCConfig(BaseModel):
     def problems(self, n_thrusters: int, sample_time: float) -> Problems:
         """Per-thruster gains match the vehicle; every gain the law divides by is > 0."""
         out: Problems = []
-        for name in ("sigma", "gamma", "psi"):
+        for name in ("sigma", "fault_rate", "fault_leakage"):
             out += _per_thruster_problems(getattr(self, name), n_thrusters, name)
         for name, arr in (("observer.b", self.observer.b), ("observer.epsilon", self.observer.epsilon),
-                          ("observer.gamma", self.observer.gamma), ("delta", self.delta),
-                          ("a", self.a), ("chi", self.chi)):
+                          ("observer.switching_gain", self.observer.switching_gain),
+                          ("delta", self.delta), ("a", self.a), ("mlp_leakage", self.mlp_leakage)):
             out += _positive(arr, name)
         if len(set(self.fault_aware.priority)) != 3:
             out.append(("fault_aware.priority", "must name surge, sway and yaw once each"))

@@ -73,11 +73,11 @@ def pefc_params(cfg: PEFCConfig, ctx: ControlContext) -> dict[str, object]:
     o, r, t, rp = cfg.observer, cfg.rbf, cfg.trigger, cfg.repairs
     centres = grid_centers(r.centers_u, r.centers_v, r.centers_r)
     return {
-        "obs_b": o.b, "obs_eps": o.epsilon, "obs_gamma": o.gamma, "obs_eta": o.eta,
-        "obs_zeta": o.zeta, "obs_substeps": float(o.substeps if rp.observer_substeps else 1),
+        "obs_b": o.b, "obs_eps": o.epsilon, "obs_switching_gain": o.switching_gain, "obs_eta": o.eta,
+        "obs_h_rate": o.h_rate, "obs_substeps": float(o.substeps if rp.observer_substeps else 1),
         "lev_L": o.differentiator_L, "lev_lambda1": o.differentiator_lambda1,
         "lev_lambda0": o.differentiator_lambda0,
-        "delta": cfg.delta, "mlp_a": cfg.a, "mlp_chi": cfg.chi,
+        "delta": cfg.delta, "mlp_a": cfg.a, "mlp_leakage": cfg.mlp_leakage,
         "trig_enabled": _flag(t.enabled), "trig_d": t.d, "trig_m": t.m,
         "trig_vector": _flag(t.mode == "vector"), "trig_relative_to_held": _flag(t.relative_to == "held"),
         **{f"sw_{name}": _flag(getattr(rp, name)) for name in PEFC_SWITCHES},
@@ -88,8 +88,8 @@ def pefc_params(cfg: PEFCConfig, ctx: ControlContext) -> dict[str, object]:
         "h_max": o.h_max if rp.observer_h_bound else np.inf,
         "filter_time_constant": o.filter_time_constant,
         "rbf_n_centres": float(centres.shape[0]), "rbf_width": r.width, "rbf_centres": centres,
-        "sigma": _per_thruster(cfg.sigma, n), "fault_gamma": _per_thruster(cfg.gamma, n),
-        "fault_psi": _per_thruster(cfg.psi, n),
+        "sigma": _per_thruster(cfg.sigma, n), "fault_rate": _per_thruster(cfg.fault_rate, n),
+        "fault_leakage": _per_thruster(cfg.fault_leakage, n),
         **_fault_aware_values(cfg.fault_aware, ctx.sample_time),
     }
 

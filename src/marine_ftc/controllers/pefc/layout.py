@@ -16,12 +16,12 @@ PEFC_PARAMS, PEFC_STATE, PEFC_DIAG = controller_layouts(
     params=(
         # observer (Eqs. 22-24) and Levant's differentiator (Lemma 1)
         Field("obs_b", 3, "E = diag(b), Eq. 22"), Field("obs_eps", 3, "eps_i, Eq. 23"),
-        Field("obs_gamma", 3, "switching gains, Eq. 23"), Field("obs_eta", 1, "Eq. 22"),
-        Field("obs_zeta", 1, "H_hat rate, Eq. 24"), Field("obs_substeps", 1, "sub-steps (R9)"),
+        Field("obs_switching_gain", 3, "switching gains, Eq. 23"), Field("obs_eta", 1, "Eq. 22"),
+        Field("obs_h_rate", 1, "H_hat rate, Eq. 24"), Field("obs_substeps", 1, "sub-steps (R9)"),
         Field("lev_L", 1), Field("lev_lambda1", 1), Field("lev_lambda0", 1),
         # control law (Eq. 44) and MLP (Eq. 46)
         Field("delta", 3, "delta_1..3, Eq. 44"), Field("mlp_a", 3, "a_i, Eq. 46"),
-        Field("mlp_chi", 3, "chi_i, Eq. 46"),
+        Field("mlp_leakage", 3, "chi_i, Eq. 46"),
         # event trigger (Eqs. 47-48)
         Field("trig_enabled"), Field("trig_d"), Field("trig_m"), Field("trig_vector"),
         Field("trig_relative_to_held"),
@@ -33,8 +33,8 @@ PEFC_PARAMS, PEFC_STATE, PEFC_DIAG = controller_layouts(
         # RBF (Eq. 40)
         Field("rbf_n_centres"), Field("rbf_width"), Field("rbf_centres", "3 * nc"),
         # per thruster
-        Field("sigma", "n", "Eqs. 17, 44"), Field("fault_gamma", "n", "gamma_i, Eq. 45"),
-        Field("fault_psi", "n", "psi_i, Eq. 45"),
+        Field("sigma", "n", "Eqs. 17, 44"), Field("fault_rate", "n", "gamma_i, Eq. 45"),
+        Field("fault_leakage", "n", "psi_i, Eq. 45"),
         # PEFC-FA (docs/pefc_fa.md)
         Field("fa_identification"), Field("fa_allocation"), Field("fa_dead_latch"),
         Field("fa_observer_uses_identified"), Field("fa_forgetting"), Field("fa_p0"),

@@ -79,7 +79,7 @@ def mlp_update(p, s, x, ye):
     phi = rbf_phi(x[3:6], centres, value(p, P.rbf_width))
     leak = leakage_sign(p)
     i_mlp_a = at(p, P.mlp_a)
-    i_chi = at(p, P.mlp_chi)
+    i_chi = at(p, P.mlp_leakage)
     i_theta_hat = at(s, S.theta_hat)
     for a in range(3):
         th = s[i_theta_hat + a]
@@ -99,8 +99,8 @@ def fault_factors(p, s, ye):
     i_plant = at(p, HP.plant)
     i_g = at(p, HP.g)
     i_theta_max = at(p, HP.theta_max)
-    i_gam = at(p, P.fault_gamma)
-    i_psi = at(p, P.fault_psi)
+    i_gam = at(p, P.fault_rate)
+    i_psi = at(p, P.fault_leakage)
     i_zeta_hat = at(s, S.zeta_hat)
     drive_positive = flag(p, P.sw_fault_drive_sign)
     bounded = flag(p, P.sw_zeta_hat_bounds)
@@ -276,8 +276,8 @@ def observer_propagate(p, s, delta, w, a_model):
     predictive = flag(p, P.sw_observer_substeps)
     d_ref = d_mean.copy() if predictive else d_hat.copy()
     tsmo_propagate(delta, w, d_ref, d_hat, view(s, S.h_hat), view(s, S.y_hat), a_model, d_mean,
-                   view(p, P.obs_b), view(p, P.obs_eps), view(p, P.obs_gamma),
-                   value(p, P.obs_eta), value(p, P.obs_zeta), value(p, HP.sample_time),
+                   view(p, P.obs_b), view(p, P.obs_eps), view(p, P.obs_switching_gain),
+                   value(p, P.obs_eta), value(p, P.obs_h_rate), value(p, HP.sample_time),
                    int(value(p, P.obs_substeps)), predictive, value(p, P.h_leakage),
                    value(p, P.h_max))
     if flag(p, P.sw_observer_antiwindup):
