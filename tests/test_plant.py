@@ -218,3 +218,18 @@ def test_vectorised_hydrodynamics_equal_the_kernel(velocities):
     for row, (u, v, r) in zip(vec, Y, strict=True):
         hydrodynamic_forces(u, v, r, PLANT, out)
         np.testing.assert_array_equal(row, out)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.floats(-1e3, 1e3), min_size=1, max_size=50))
+def test_heading_wrap_has_one_formula(angles):
+    """The dataset's vectorised wrap is the kernel's, bit for bit, and lands in [-pi, pi)."""
+    from marine_ftc.vehicle import wrap_angle, wrap_angle_array
+
+    a = np.asarray(angles)
+    vec = wrap_angle_array(a)
+    np.testing.assert_array_equal(vec, [wrap_angle(x) for x in a])
+    assert np.all(vec >= -math.pi) and np.all(vec < math.pi + 1e-12)
+    inside = np.abs(a) < math.pi
+    np.testing.assert_array_equal(vec[inside], a[inside])  # an angle already there is unchanged
+    np.testing.assert_allclose(np.cos(vec), np.cos(a), atol=1e-9)

@@ -19,10 +19,10 @@ from typing import ClassVar
 import numpy as np
 
 from marine_ftc.config import builtin_scenario, load_scenario
-from marine_ftc.controllers.kinematic import wrap_angle
 from marine_ftc.errors import require
 from marine_ftc.sim.inputs import compile_tables
 from marine_ftc.sim.kernels import TickLog, advance, check_state, plant_work
+from marine_ftc.vehicle import wrap_angle
 
 gym = require("gymnasium", "the Gymnasium environment (marine_ftc.gym_env)", "gym")
 spaces = gym.spaces

@@ -20,7 +20,7 @@ from numba import njit
 from marine_ftc.config.sections import PLANT_FIELDS
 
 __all__ = ["PLANT_FIELDS", "STATE_NAMES", "STATE_UNITS", "hydrodynamic_forces", "hydrodynamic_forces_vec",
-           "pack_plant", "plant_derivative"]
+           "pack_plant", "plant_derivative", "wrap_angle", "wrap_angle_array"]
 
 STATE_NAMES = ("x", "y", "psi", "u", "v", "r")
 STATE_UNITS = ("m", "m", "rad", "m/s", "m/s", "rad/s")
@@ -68,3 +68,16 @@ def hydrodynamic_forces_vec(u, v, r, plant: np.ndarray) -> np.ndarray:
     fv = m11 * u * r - (plant[5] + plant[6] * np.abs(v)) * v
     fr = (m22 - m11) * u * v - (plant[7] + plant[8] * np.abs(r)) * r
     return np.stack([fu, fv, fr], axis=-1)
+
+
+@njit(cache=True)
+def wrap_angle(a: float) -> float:
+    """Wrap an angle to [-pi, pi) (rad); an angle already there is returned unchanged."""
+    return a - 2.0 * np.pi * np.floor((a + np.pi) / (2.0 * np.pi))
+
+
+def wrap_angle_array(a) -> np.ndarray:
+    """:func:`wrap_angle` for arrays (analysis, datasets): the same operations, so the same bits."""
+    a = np.asarray(a, dtype=float)
+    return a - 2.0 * np.pi * np.floor((a + np.pi) / (2.0 * np.pi))
+

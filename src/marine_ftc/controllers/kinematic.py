@@ -30,6 +30,7 @@ import numpy as np
 from numba import njit
 
 from marine_ftc.controllers.layout import HP, KS, at, value, view
+from marine_ftc.vehicle import wrap_angle
 
 
 class Kin(IntEnum):
@@ -43,12 +44,6 @@ class Kin(IntEnum):
 
 
 KIN_SIZE = 15
-
-
-@njit(cache=True)
-def wrap_angle(a: float) -> float:
-    """Wrap to (-pi, pi]."""
-    return a - 2.0 * np.pi * np.floor((a + np.pi) / (2.0 * np.pi))
 
 
 @njit(cache=True)

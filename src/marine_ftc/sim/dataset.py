@@ -9,7 +9,7 @@ import xarray as xr
 from marine_ftc.config.references import REF_NAMES
 from marine_ftc.sim.inputs import SimulationInputs
 from marine_ftc.sim.kernels import RunLogs
-from marine_ftc.vehicle import STATE_NAMES, STATE_UNITS
+from marine_ftc.vehicle import STATE_NAMES, STATE_UNITS, wrap_angle_array
 
 
 def build_dataset(inp: SimulationInputs, logs: RunLogs, done: int):
@@ -20,7 +20,7 @@ def build_dataset(inp: SimulationInputs, logs: RunLogs, done: int):
     X = logs.x[:done]
     R = inp.ref_tab[:done]
     e = np.stack([X[:, 0] - R[:, 0], X[:, 1] - R[:, 1],
-                  (X[:, 2] - R[:, 2] + np.pi) % (2 * np.pi) - np.pi], axis=1)
+                  wrap_angle_array(X[:, 2] - R[:, 2])], axis=1)
     raw = logs.command_raw[:done]
     sat = np.clip(raw, -inp.theta_max, inp.theta_max)
     tt = ("time", "thruster")
