@@ -118,11 +118,15 @@ def test_renamed_gain_keys_are_read_under_their_old_names_with_a_warning():
     renamed; a scenario written with the old keys still loads, and says the new ones."""
     from marine_ftc.config import ObserverConfig, PEFCConfig
 
-    with pytest.warns(FutureWarning, match="'gamma' is deprecated, use 'fault_rate'"):
+    with pytest.warns(FutureWarning) as caught:
         cfg = PEFCConfig.model_validate({"gamma": 5.0, "psi": 0.02, "chi": [0.1, 0.1, 0.1]})
+    assert sorted(str(w.message).split("key ")[1] for w in caught) == [
+        "'chi' is deprecated, use 'mlp_leakage'", "'gamma' is deprecated, use 'fault_rate'",
+        "'psi' is deprecated, use 'fault_leakage'"]
     assert (cfg.fault_rate, cfg.fault_leakage, cfg.mlp_leakage) == (5.0, 0.02, (0.1, 0.1, 0.1))
-    with pytest.warns(FutureWarning, match="'zeta' is deprecated, use 'h_rate'"):
+    with pytest.warns(FutureWarning) as caught:
         obs = ObserverConfig.model_validate({"gamma": [1.0, 1.0, 1.0], "zeta": 0.3})
+    assert len(caught) == 2 and any("use 'h_rate'" in str(w.message) for w in caught)
     assert obs.switching_gain == (1.0, 1.0, 1.0) and obs.h_rate == 0.3
     with pytest.raises(ValueError, match="give only 'fault_rate'"):
         PEFCConfig.model_validate({"gamma": 5.0, "fault_rate": 5.0})
