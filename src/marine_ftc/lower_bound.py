@@ -60,7 +60,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from marine_ftc.controllers.allocation import min_l1_line
+from marine_ftc.controllers.allocation import det3, min_l1_line
 from marine_ftc.disturbance import current_at_samples
 from marine_ftc.faults import fault_state
 from marine_ftc.sim.inputs import compile_tables
@@ -72,6 +72,8 @@ FORCE_TOL = 1e-6
 JUMP_TOL = 1e-4
 #: allocation problems per HiGHS call
 LP_CHUNK = 1000
+#: thrusters of :func:`least_violation_4` (a compile-time constant of its kernels)
+LV_N = 4
 
 
 @dataclass(frozen=True)
@@ -295,6 +297,216 @@ def min_l1_lp(G, tau, lo, hi, w, o):
 
 
 @njit(cache=True)
+def _lv_pick(st, lo, hi, o):
+    """The value digit ``st`` (1, 2, 3) fixes a thruster at: ``lo``, ``hi`` or the kink ``o``."""
+    if st == 1:
+        return lo
+    if st == 2:
+        return hi
+    return o
+
+
+@njit(cache=True)
+def _lv_fix_thrusters(code, lo, hi, o, b, val, free):
+    """Decode vertex ``code`` (base 4, one digit per thruster): which thrusters are free.
+
+    Digit 0: thruster ``i`` is free (its index goes to ``free``); 1, 2, 3: it is fixed at
+    ``lo[b, i]``, ``hi[b, i]`` or its cost kink ``o[b, i]`` (written to ``val[i]``).  Returns
+    the number of free thrusters, or -1 when a kink lies outside the box (that vertex does not
+    exist).  Bit operations and :func:`_lv_pick` keep this small enough that numba elides the
+    reference counting of its array arguments (it is called 256 times per row).
+    """
+    nf = 0
+    ok = True
+    for i in range(LV_N):
+        st = (code >> (2 * i)) & 3  # digit i
+        if st == 0:
+            free[nf] = i
+            nf += 1
+        else:
+            x = _lv_pick(st, lo[b, i], hi[b, i], o[b, i])
+            if st == 3 and (x < lo[b, i] or x > hi[b, i]):
+                ok = False
+            val[i] = x
+    return nf if ok else -1
+
+
+@njit(cache=True)
+def _lv_free_bits(code):
+    """Bit ``i`` set where digit ``i`` of vertex ``code`` is 0 (thruster ``i`` free)."""
+    bits = 0
+    for i in range(LV_N):
+        if (code >> (2 * i)) & 3 == 0:
+            bits |= 1 << i
+    return bits
+
+
+@njit(cache=True)
+def _lv_n_rows(mask):
+    """How many of the three residual rows the bits of ``mask`` select (scalar: cheap to call)."""
+    return (mask & 1) + ((mask >> 1) & 1) + ((mask >> 2) & 1)
+
+
+@njit(cache=True)
+def _lv_zero_rows(mask, rows):
+    """The residual rows (surge, sway, yaw) selected by the bits of ``mask``; returns their count."""
+    nr = 0
+    for a in range(3):
+        if (mask >> a) & 1:
+            rows[nr] = a
+            nr += 1
+    return nr
+
+
+@njit(cache=True)
+def _lv_fixed_residual(G, tau, b, val, free_bits, res):
+    """``res_a = tau[b, a] - sum_{i fixed} G[a, i] val_i`` (fixed thrusters in index order).
+
+    What the free thrusters must produce; ``free_bits``: bit ``i`` set for a free thruster.
+    Once per vertex code: row ``a`` of every reduced system of that code is this value.
+    """
+    for a in range(3):
+        acc = tau[b, a]
+        for i in range(LV_N):
+            if not (free_bits >> i) & 1:
+                acc -= G[a, i] * val[i]
+        res[a] = acc
+
+
+@njit(cache=True)
+def _lv_reduced_system(G, res, free, nf, rows, M, rhs):
+    """The ``nf x nf`` system ``M sol = rhs`` that zeroes residual ``rows`` with the free thrusters.
+
+    ``rhs_p = res[rows_p]`` (:func:`_lv_fixed_residual`), ``M[p, q] = G[rows_p, free_q]``.
+    """
+    for p in range(nf):
+        rhs[p] = res[rows[p]]
+        for q in range(nf):
+            M[p, q] = G[rows[p], free[q]]
+
+
+@njit(cache=True, error_model="numpy")
+def _lv_cramer3(m00, m01, m02, m10, m11, m12, m20, m21, m22, r0, r1, r2):
+    """Cramer's rule for ``m x = r``, 3 x 3 (column q replaced by ``r``), as :func:`_lv_cramer12`."""
+    det = det3(m00, m01, m02, m10, m11, m12, m20, m21, m22)
+    if abs(det) < 1e-12:
+        return False, 0.0, 0.0, 0.0
+    return (True, det3(r0, m01, m02, r1, m11, m12, r2, m21, m22) / det,
+            det3(m00, r0, m02, m10, r1, m12, m20, r2, m22) / det,
+            det3(m00, m01, r0, m10, m11, r1, m20, m21, r2) / det)
+
+
+@njit(cache=True, error_model="numpy")
+def _lv_cramer12(nf, m00, m01, m10, m11, r0, r1):
+    """Cramer's rule on the leading ``nf x nf`` block of ``m x = r``, nf <= 2.
+
+    Returns ``(solvable, x0, x1, 0.0)``: False if the block is (nearly) singular; unused
+    components are 0.  Scalars only: numba has no reference counting to do here (an array
+    helper that calls a kernel keeps the increfs of its arrays), and it is small enough to
+    inline.  ``error_model="numpy"`` drops the zero-division checks, which cannot trigger behind
+    the singularity tests (the quotients are the same instructions either way).
+    """
+    if nf == 1:
+        if abs(m00) < 1e-12:
+            return False, 0.0, 0.0, 0.0
+        return True, r0 / m00, 0.0, 0.0
+    if nf == 2:
+        det = m00 * m11 - m01 * m10
+        if abs(det) < 1e-12:
+            return False, 0.0, 0.0, 0.0
+        return True, (r0 * m11 - m01 * r1) / det, (m00 * r1 - r0 * m10) / det, 0.0
+    return True, 0.0, 0.0, 0.0
+
+
+@njit(cache=True)
+def _lv_vertex_in_box(lo, hi, b, val, free, nf, sol, U):
+    """The vertex ``U``: fixed thrusters at ``val``, free ones at ``sol`` clipped into the box.
+
+    Returns False when a free thruster's solution lies outside its box by more than
+    ``1e-9 (1 + |lo_i| + |hi_i|)`` (then the vertex is not admissible).
+    """
+    for i in range(LV_N):
+        U[i] = val[i]
+    inside = True
+    for q in range(nf):
+        i = free[q]
+        x = sol[q]
+        btol = 1e-9 * (1.0 + abs(lo[b, i]) + abs(hi[b, i]))
+        if x < lo[b, i] - btol or x > hi[b, i] + btol:
+            inside = False
+        U[i] = min(max(x, lo[b, i]), hi[b, i])
+    return inside
+
+
+@njit(cache=True)
+def _lv_residual_l1(G, tau, b, U):
+    """``|tau[b] - G U|_1`` (N and N m added as numbers)."""
+    l1 = 0.0
+    for a in range(3):
+        acc = tau[b, a]
+        for i in range(LV_N):
+            acc -= G[a, i] * U[i]
+        l1 += abs(acc)
+    return l1
+
+
+@njit(cache=True)
+def _lv_cost(w, o, b, U):
+    """``sum_i w[b, i] |U_i - o[b, i]|``."""
+    cost = 0.0
+    for i in range(LV_N):
+        cost += w[b, i] * abs(U[i] - o[b, i])
+    return cost
+
+
+@njit(cache=True)
+def _lv_best_vertex(G, tau, lo, hi, w, o, b, val, U, free, res, rows, M, rhs, sol, bestU):
+    """Row ``b``: enumerate the vertices, keep the lexicographically best in ``bestU``.
+
+    Every choice of fixed thrusters (``4 ** 4`` codes) and of as many zero residual rows as
+    there are free thrusters, in that order; lexicographic: least ``|tau - G U|_1`` (ties within
+    ``1e-9 (1 + |tau|_1)``), then least cost.  ``bestU`` is left alone when no vertex is
+    admissible.  The per-vertex helpers take arrays only where numba elides their reference
+    counting (checked: no ``NRT_incref`` left in this loop); the Cramer solves
+    (:func:`_lv_cramer12`, :func:`_lv_cramer3`) take scalars.
+    """
+    scale = 1.0 + abs(tau[b, 0]) + abs(tau[b, 1]) + abs(tau[b, 2])
+    tol = 1e-9 * scale
+    best_l1 = np.inf
+    best_c = np.inf
+    for code in range(4 ** LV_N):
+        nf = _lv_fix_thrusters(code, lo, hi, o, b, val, free)
+        if nf < 0 or nf > 3:
+            continue
+        _lv_fixed_residual(G, tau, b, val, _lv_free_bits(code), res)
+        for mask in range(8):
+            if _lv_n_rows(mask) != nf:
+                continue
+            _lv_zero_rows(mask, rows)
+            _lv_reduced_system(G, res, free, nf, rows, M, rhs)
+            if nf == 3:
+                ok, sol[0], sol[1], sol[2] = _lv_cramer3(M[0, 0], M[0, 1], M[0, 2], M[1, 0],
+                                                        M[1, 1], M[1, 2], M[2, 0], M[2, 1],
+                                                        M[2, 2], rhs[0], rhs[1], rhs[2])
+            else:
+                ok, sol[0], sol[1], sol[2] = _lv_cramer12(nf, M[0, 0], M[0, 1], M[1, 0], M[1, 1],
+                                                         rhs[0], rhs[1])
+            if not ok or not _lv_vertex_in_box(lo, hi, b, val, free, nf, sol, U):
+                continue
+            l1 = _lv_residual_l1(G, tau, b, U)
+            cost = _lv_cost(w, o, b, U)
+            take = l1 < best_l1 - tol
+            if not take and l1 <= best_l1 + tol and cost < best_c:
+                take = True
+                l1 = min(l1, best_l1)
+            if take:
+                best_l1 = l1
+                best_c = cost
+                for i in range(LV_N):
+                    bestU[i] = U[i]
+
+
+@njit(cache=True)
 def least_violation_4(G, tau, lo, hi, w, o, U_out, r_out):
     """Exact lexicographic ``min |tau - G U|_1``, then ``min sum_i w_i |U_i - o_i|``, n = 4.
 
@@ -302,121 +514,21 @@ def least_violation_4(G, tau, lo, hi, w, o, U_out, r_out):
     are piecewise linear, so the optimum is at a vertex of the arrangement of the hyperplanes
     ``U_i in {lo_i, hi_i, o_i}`` and ``(tau - G U)_a = 0``: every choice of fixed thrusters and
     as many zero residual rows as there are free thrusters is solved (at most 256 x 3 tiny
-    Cramer systems) and the lexicographically best point inside the box is kept.
+    Cramer systems, :func:`_lv_best_vertex`) and the lexicographically best point inside the
+    box is kept.  The work arrays are allocated once per call, outside the row loop.
     """
-    n = 4
+    n = LV_N
     val = np.empty(n)
     U = np.empty(n)
     free = np.empty(n, np.int64)
+    res = np.empty(3)
     rows = np.empty(3, np.int64)
-    M = np.empty((3, 3))
-    rhs = np.empty(3)
+    M = np.zeros((3, 3))  # zeros: the Cramer calls read more of M and rhs than nf needs
+    rhs = np.zeros(3)
     sol = np.empty(3)
     bestU = np.empty(n)
     for b in range(tau.shape[0]):
-        scale = 1.0 + abs(tau[b, 0]) + abs(tau[b, 1]) + abs(tau[b, 2])
-        tol = 1e-9 * scale
-        best_l1 = np.inf
-        best_c = np.inf
-        for code in range(4 ** n):
-            c = code
-            nf = 0
-            ok = True
-            for i in range(n):
-                st = c % 4
-                c //= 4
-                if st == 0:
-                    free[nf] = i
-                    nf += 1
-                elif st == 1:
-                    val[i] = lo[b, i]
-                elif st == 2:
-                    val[i] = hi[b, i]
-                else:
-                    if o[b, i] < lo[b, i] or o[b, i] > hi[b, i]:
-                        ok = False
-                    val[i] = o[b, i]
-            if not ok or nf > 3:
-                continue
-            for mask in range(8):
-                nr = 0
-                for a in range(3):
-                    if (mask >> a) & 1:
-                        rows[nr] = a
-                        nr += 1
-                if nr != nf:
-                    continue
-                for p in range(nf):
-                    acc = tau[b, rows[p]]
-                    for i in range(n):
-                        is_free = False
-                        for q in range(nf):
-                            if free[q] == i:
-                                is_free = True
-                        if not is_free:
-                            acc -= G[rows[p], i] * val[i]
-                    rhs[p] = acc
-                    for q in range(nf):
-                        M[p, q] = G[rows[p], free[q]]
-                if nf == 1:
-                    if abs(M[0, 0]) < 1e-12:
-                        continue
-                    sol[0] = rhs[0] / M[0, 0]
-                elif nf == 2:
-                    det = M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0]
-                    if abs(det) < 1e-12:
-                        continue
-                    sol[0] = (rhs[0] * M[1, 1] - M[0, 1] * rhs[1]) / det
-                    sol[1] = (M[0, 0] * rhs[1] - rhs[0] * M[1, 0]) / det
-                elif nf == 3:
-                    det = (M[0, 0] * (M[1, 1] * M[2, 2] - M[1, 2] * M[2, 1])
-                           - M[0, 1] * (M[1, 0] * M[2, 2] - M[1, 2] * M[2, 0])
-                           + M[0, 2] * (M[1, 0] * M[2, 1] - M[1, 1] * M[2, 0]))
-                    if abs(det) < 1e-12:
-                        continue
-                    for q in range(3):
-                        # Cramer: replace column q by rhs
-                        m00 = rhs[0] if q == 0 else M[0, 0]
-                        m10 = rhs[1] if q == 0 else M[1, 0]
-                        m20 = rhs[2] if q == 0 else M[2, 0]
-                        m01 = rhs[0] if q == 1 else M[0, 1]
-                        m11 = rhs[1] if q == 1 else M[1, 1]
-                        m21 = rhs[2] if q == 1 else M[2, 1]
-                        m02 = rhs[0] if q == 2 else M[0, 2]
-                        m12 = rhs[1] if q == 2 else M[1, 2]
-                        m22 = rhs[2] if q == 2 else M[2, 2]
-                        sol[q] = (m00 * (m11 * m22 - m12 * m21) - m01 * (m10 * m22 - m12 * m20)
-                                  + m02 * (m10 * m21 - m11 * m20)) / det
-                for i in range(n):
-                    U[i] = val[i]
-                inside = True
-                for q in range(nf):
-                    i = free[q]
-                    x = sol[q]
-                    btol = 1e-9 * (1.0 + abs(lo[b, i]) + abs(hi[b, i]))
-                    if x < lo[b, i] - btol or x > hi[b, i] + btol:
-                        inside = False
-                    U[i] = min(max(x, lo[b, i]), hi[b, i])
-                if not inside:
-                    continue
-                l1 = 0.0
-                for a in range(3):
-                    acc = tau[b, a]
-                    for i in range(n):
-                        acc -= G[a, i] * U[i]
-                    l1 += abs(acc)
-                cost = 0.0
-                for i in range(n):
-                    cost += w[b, i] * abs(U[i] - o[b, i])
-                take = l1 < best_l1 - tol
-                if not take and l1 <= best_l1 + tol and cost < best_c:
-                    take = True
-                    l1 = min(l1, best_l1)
-                if take:
-                    best_l1 = l1
-                    best_c = cost
-                    for i in range(n):
-                        bestU[i] = U[i]
+        _lv_best_vertex(G, tau, lo, hi, w, o, b, val, U, free, res, rows, M, rhs, sol, bestU)
         for i in range(n):
             U_out[b, i] = bestU[i]
         for a in range(3):
