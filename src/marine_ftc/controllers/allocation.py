@@ -68,6 +68,126 @@ def _outside(x, lo, hi) -> bool:
 
 
 @njit(cache=True)
+def _line_interval(up, nv, lo, hi):
+    """The ``z`` interval where ``lo <= up + z nv <= hi``: ``(fixed_bad, zlo, zhi)``.
+
+    A component with ``|nv_j| < 1e-15`` does not move: outside its box (:func:`_outside`) it
+    makes the interval empty (``fixed_bad``, ``zlo, zhi = 1, -1``) whatever the others say.
+    """
+    zlo, zhi = -np.inf, np.inf
+    fixed_bad = False
+    for j in range(up.shape[0]):
+        if abs(nv[j]) < 1e-15:
+            if _outside(up[j], lo[j], hi[j]):
+                fixed_bad = True
+                zlo, zhi = 1.0, -1.0
+            continue
+        a = (lo[j] - up[j]) / nv[j]
+        b = (hi[j] - up[j]) / nv[j]
+        if a > b:
+            a, b = b, a
+        zlo = max(zlo, a)
+        zhi = min(zhi, b)
+    return fixed_bad, zlo, zhi
+
+
+@njit(cache=True)
+def _line_breakpoints(up, nv, o, bps):
+    """The kinks ``z = -(up_j - o_j) / nv_j`` of the cost along the line, unsorted, into ``bps``.
+
+    Components with ``|nv_j| <= 1e-15`` have none.  Returns how many were written.
+    """
+    nb = 0
+    for j in range(up.shape[0]):
+        if abs(nv[j]) > 1e-15:
+            bps[nb] = -(up[j] - o[j]) / nv[j]
+            nb += 1
+    return nb
+
+
+@njit(cache=True)
+def _l1_slope(up, nv, w, o, z):
+    """Slope in ``z`` of ``sum_j w_j |up_j + z nv_j - o_j|`` at ``z`` (``-w_j nv_j`` at a kink)."""
+    slope = 0.0
+    for jj in range(up.shape[0]):
+        d = up[jj] + z * nv[jj] - o[jj]
+        slope += w[jj] * nv[jj] if d > 0.0 else -(w[jj] * nv[jj])
+    return slope
+
+
+@njit(cache=True)
+def _stationary_points(up, nv, w, o, l2, bps, nb, cand, nc_):
+    """Append the stationary point of the quadratic on each piece between breakpoints to ``cand``.
+
+    ``bps[:nb]`` sorted; on a piece the L1 part has the constant slope found at its midpoint
+    (:func:`_l1_slope`; ends at +-1e300, the midpoint taken within +-1e6), so the piece's minimiser is
+    ``-(slope + l2 qb) / (l2 qa)`` clipped into it.  Returns the new candidate count.
+    """
+    n = up.shape[0]
+    qa = 0.0
+    qb = 0.0
+    for jj in range(n):
+        qa += nv[jj] * nv[jj]
+        qb += (up[jj] - o[jj]) * nv[jj]
+    for piece in range(nb + 1):
+        left = bps[piece - 1] if piece > 0 else -1e300
+        right = bps[piece] if piece < nb else 1e300
+        slope = _l1_slope(up, nv, w, o, 0.5 * (max(left, -1e6) + min(right, 1e6)))
+        zs = -(slope + l2 * qb) / (l2 * qa)
+        cand[nc_] = min(max(zs, left), right)
+        nc_ += 1
+    return nc_
+
+
+@njit(cache=True)
+def _line_objective(up, nv, w, o, l2, zc):
+    """``sum_j w_j |d_j| + 0.5 l2 d_j^2`` with ``d = up + zc nv - o``."""
+    obj = 0.0
+    for jj in range(up.shape[0]):
+        d = up[jj] + zc * nv[jj] - o[jj]
+        obj += w[jj] * abs(d) + 0.5 * l2 * d * d
+    return obj
+
+
+@njit(cache=True)
+def _box_violation(up, nv, lo, hi, zc):
+    """``sum_j`` distance of ``up_j + zc nv_j`` outside ``[lo_j, hi_j]``."""
+    viol = 0.0
+    for jj in range(up.shape[0]):
+        v_ = up[jj] + zc * nv[jj]
+        viol += max(0.0, max(lo[jj] - v_, v_ - hi[jj]))
+    return viol
+
+
+@njit(cache=True)
+def _best_candidate(up, nv, lo, hi, w, o, l2, cand, nc_, feasible, zlo, zhi):
+    """The best of ``cand[:nc_]``: ``(z, objective)``; the first of equals wins.
+
+    Non-finite candidates are skipped.  Feasible: each is clipped into ``[zlo, zhi]`` and
+    ranked by the objective; infeasible: ranked by ``objective + 1e6 * box violation`` (least
+    violation first).  No finite candidate: ``(0.0, inf)``.
+    """
+    best_z = 0.0
+    best_cost = np.inf
+    best_obj = np.inf
+    for j in range(nc_):
+        zc = cand[j]
+        if not np.isfinite(zc):
+            continue
+        if feasible:
+            zc = min(max(zc, zlo), zhi)
+        obj = _line_objective(up, nv, w, o, l2, zc)
+        cost = obj
+        if not feasible:  # least box violation first
+            cost += 1e6 * _box_violation(up, nv, lo, hi, zc)
+        if cost < best_cost:
+            best_cost = cost
+            best_obj = obj
+            best_z = zc
+    return best_z, best_obj
+
+
+@njit(cache=True)
 def min_l1_line(up, nv, lo, hi, w, o, x, l2=0.0, ztol=0.0):
     """Exact ``min_z sum_i w_i |d_i| + l2/2 sum_i d_i^2``, ``d = up + z nv - o``, s.t.
     ``lo <= up + z nv <= hi``: the 1-D null-space allocation, one problem.
@@ -87,32 +207,18 @@ def min_l1_line(up, nv, lo, hi, w, o, x, l2=0.0, ztol=0.0):
     With ``lo = -hi``, ``w = 1``, ``o = 0`` and ``ztol = 0`` every floating-point operation is
     that of PEFC-FA's original four-thruster allocation (``x - 0.0``, ``1.0 * x`` and
     ``max(lo - v, v - hi)`` are exact rewrites of its terms), so its runs are unchanged bit for bit.
+
+    Steps: :func:`_line_interval`, :func:`_line_breakpoints` (sorted here),
+    :func:`_stationary_points` (``l2 > 0``), :func:`_best_candidate`.
     """
     n = up.shape[0]
-    zlo, zhi = -np.inf, np.inf
-    fixed_bad = False
-    for j in range(n):
-        if abs(nv[j]) < 1e-15:
-            if _outside(up[j], lo[j], hi[j]):
-                fixed_bad = True
-                zlo, zhi = 1.0, -1.0
-            continue
-        a = (lo[j] - up[j]) / nv[j]
-        b = (hi[j] - up[j]) / nv[j]
-        if a > b:
-            a, b = b, a
-        zlo = max(zlo, a)
-        zhi = min(zhi, b)
+    fixed_bad, zlo, zhi = _line_interval(up, nv, lo, hi)
     feasible = (not fixed_bad) and zlo <= zhi + ztol
     # candidates: breakpoints, the ends of the feasible interval, and the stationary point
     # of the quadratic on each piece between breakpoints; the cost is convex, so the best
     # candidate is the exact minimum
     bps = np.empty(n)
-    nb = 0
-    for j in range(n):
-        if abs(nv[j]) > 1e-15:
-            bps[nb] = -(up[j] - o[j]) / nv[j]
-            nb += 1
+    nb = _line_breakpoints(up, nv, o, bps)
     bps = np.sort(bps[:nb])
     cand = np.empty(2 * nb + 3)
     nc_ = 0
@@ -123,46 +229,8 @@ def min_l1_line(up, nv, lo, hi, w, o, x, l2=0.0, ztol=0.0):
     cand[nc_ + 1] = zhi
     nc_ += 2
     if l2 > 0.0:
-        qa = 0.0
-        qb = 0.0
-        for jj in range(n):
-            qa += nv[jj] * nv[jj]
-            qb += (up[jj] - o[jj]) * nv[jj]
-        for piece in range(nb + 1):
-            left = bps[piece - 1] if piece > 0 else -1e300
-            right = bps[piece] if piece < nb else 1e300
-            mid = 0.5 * (max(left, -1e6) + min(right, 1e6))
-            slope = 0.0
-            for jj in range(n):
-                d = up[jj] + mid * nv[jj] - o[jj]
-                slope += w[jj] * nv[jj] if d > 0.0 else -(w[jj] * nv[jj])
-            zs = -(slope + l2 * qb) / (l2 * qa)
-            cand[nc_] = min(max(zs, left), right)
-            nc_ += 1
-    best_z = 0.0
-    best_cost = np.inf
-    best_obj = np.inf
-    for j in range(nc_):
-        zc = cand[j]
-        if not np.isfinite(zc):
-            continue
-        if feasible:
-            zc = min(max(zc, zlo), zhi)
-        obj = 0.0
-        for jj in range(n):
-            d = up[jj] + zc * nv[jj] - o[jj]
-            obj += w[jj] * abs(d) + 0.5 * l2 * d * d
-        cost = obj
-        if not feasible:  # least box violation first
-            viol = 0.0
-            for jj in range(n):
-                v_ = up[jj] + zc * nv[jj]
-                viol += max(0.0, max(lo[jj] - v_, v_ - hi[jj]))
-            cost += 1e6 * viol
-        if cost < best_cost:
-            best_cost = cost
-            best_obj = obj
-            best_z = zc
+        nc_ = _stationary_points(up, nv, w, o, l2, bps, nb, cand, nc_)
+    best_z, best_obj = _best_candidate(up, nv, lo, hi, w, o, l2, cand, nc_, feasible, zlo, zhi)
     for j in range(n):
         x[j] = up[j] + best_z * nv[j]
     return feasible, best_obj
