@@ -32,6 +32,7 @@ NORMAL, LOSS_OF_EFFECTIVENESS, STUCK, INTERRUPTION, POOR_CONTACT = range(5)
 
 __all__ = ["FAULT_KINDS", "KIND_CODES", "Fault", "FaultTables", "Interruption", "LossOfEffectiveness",
            "Normal", "PoorContact", "Stuck", "apply_faults", "compile_faults", "fault_state",
+           "fault_states_on_grid",
            "paper_faults"]
 
 
@@ -151,3 +152,12 @@ def apply_faults(
     """U = zeta * theta + chi * theta_s (Eq. 13), element-wise."""
     for i in range(command.shape[0]):
         out[i] = zeta[i] * command[i] + chi[i] * theta_s[i]
+
+
+@njit(cache=True)
+def fault_states_on_grid(n_ticks: int, n_sub: int, dt: float, faults: FaultTables,
+                         zeta: np.ndarray, chi: np.ndarray, theta_s: np.ndarray) -> None:
+    """zeta, chi, theta_s (rows of ``(n_ticks, n)`` arrays) at the first plant step of every
+    control sample ``j`` (plant step ``j * n_sub``), as the run sees them."""
+    for j in range(n_ticks):
+        fault_state(j * n_sub, dt, faults, zeta[j], chi[j], theta_s[j])

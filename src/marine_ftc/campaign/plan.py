@@ -91,10 +91,17 @@ class CampaignPlan:
     # -- parameters
 
     def draw_faults(self, rng: np.random.Generator) -> tuple[list[dict], dict]:
+        """Fault records and row columns of one draw (see :class:`FaultDraws`).
+
+        The optional draws (``n_faulty``, ends, poor-contact ranges, bias magnitude and sign)
+        use random numbers drawn after every other one, so when they are off the records are
+        those of a campaign that never had them."""
         f = self.campaign.faults
         nt = len(self.fault_thrusters)
         u = rng.random((nt, 5))  # kind, onset, zeta, bias, hold: drawn whatever the kind
         priority = rng.random(nt)  # which faults survive a max_faulty cut
+        extra = rng.random((nt, 5))  # end?, duration, lo, hi, sign: drawn whatever the kind
+        n_draw = rng.random()  # how many faulty thrusters (n_faulty)
         kinds = [
             f.kinds[min(int(np.searchsorted(self.kind_cdf, x, side="right")), len(f.kinds) - 1)]
             for x in u[:, 0]
@@ -106,16 +113,31 @@ class CampaignPlan:
                 kinds = [
                     k if (j in keep or k == "normal") else "normal" for j, k in enumerate(kinds)
                 ]
+        if f.n_faulty is not None:
+            lo_n, hi_n = f.n_faulty
+            k = min(lo_n + int(n_draw * (hi_n - lo_n + 1)), hi_n)
+            keep = set(sorted(range(nt), key=lambda j: priority[j])[:k])
+            kinds = [kd if j in keep else "normal" for j, kd in enumerate(kinds)]
 
         def lerp(rng_, x):
             return rng_[0] + (rng_[1] - rng_[0]) * float(x)
 
         records, params = [], {}
-        lo, hi = f.poor_contact_zeta
         for j, thr in enumerate(self.fault_thrusters):
             kind = kinds[j]
             onset, zeta = lerp(f.onset, u[j, 1]), lerp(f.zeta, u[j, 2])
             bias, hold = lerp(f.stuck_bias, u[j, 3]), lerp(f.poor_contact_hold, u[j, 4])
+            if f.stuck_bias_magnitude is not None:
+                bias = lerp(f.stuck_bias_magnitude, u[j, 3]) * (1.0 if extra[j, 4] < 0.5 else -1.0)
+            lo, hi = f.poor_contact_zeta
+            if f.poor_contact_lo is not None:
+                lo = lerp(f.poor_contact_lo, extra[j, 2])
+                hi = lerp((lo + f.poor_contact_hi[0], f.poor_contact_hi[1]), extra[j, 3])
+            end = (
+                onset + lerp(f.fault_duration, extra[j, 1])
+                if extra[j, 0] < f.end_probability
+                else None
+            )
             col = f"fault.T{thr}"
             params[f"{col}.kind"] = kind
             nan = float("nan")
@@ -123,12 +145,18 @@ class CampaignPlan:
             params[f"{col}.zeta"] = zeta if kind == "loss_of_effectiveness" else nan
             params[f"{col}.bias"] = bias if kind == "stuck" else nan
             params[f"{col}.hold"] = hold if kind == "poor_contact" else nan
+            if f.extended:
+                params[f"{col}.end"] = end if (kind != "normal" and end is not None) else nan
+                params[f"{col}.lo"] = lo if kind == "poor_contact" else nan
+                params[f"{col}.hi"] = hi if kind == "poor_contact" else nan
             params[f"{col}.severity"] = fault_severity(
                 kind, zeta, bias, lo, hi, self.theta_max[thr - 1]
             )
             if kind == "normal":
                 continue
             rec: dict = {"kind": kind, "thruster": thr, "start": onset}
+            if end is not None:
+                rec["end"] = end
             if kind == "loss_of_effectiveness":
                 rec["zeta"] = zeta
             elif kind == "stuck":
@@ -204,6 +232,14 @@ class CampaignPlan:
             if bad:
                 raise ConfigError(
                     "faults.thrusters", f"thruster {bad[0]} does not exist (the base has {n_thr})"
+                )
+            if camp.faults.n_faulty is not None and camp.faults.n_faulty[1] > len(
+                self.fault_thrusters
+            ):
+                raise ConfigError(
+                    "faults.n_faulty",
+                    f"{camp.faults.n_faulty[1]} is more than the "
+                    f"{len(self.fault_thrusters)} thrusters drawn",
                 )
             if camp.faults.max_faulty is not None and camp.faults.max_faulty > len(
                 self.fault_thrusters

@@ -37,8 +37,14 @@ from marine_ftc.scenario import (
 
 _cfg = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
-#: the commented example campaign (``marine-ftc campaign example``), shipped as ``example.toml``
-EXAMPLE: str = resources.files(__package__).joinpath("example.toml").read_text(encoding="utf-8")
+#: the commented example campaigns (``marine-ftc campaign example [NAME]``), shipped as TOML files
+EXAMPLE_FILES = {"paper-monte-carlo": "example.toml", "random-faults": "random_faults.toml"}
+EXAMPLES: dict[str, str] = {
+    name: resources.files(__package__).joinpath(f).read_text(encoding="utf-8")
+    for name, f in EXAMPLE_FILES.items()
+}
+#: the default example (``marine-ftc campaign example``)
+EXAMPLE: str = EXAMPLES["paper-monte-carlo"]
 
 
 class ControllerSpec(BaseModel):
@@ -65,6 +71,10 @@ class FaultDraws(BaseModel):
 
     Every thruster listed draws a kind (weighted) and, whatever the kind, the same set of
     uniform numbers (onset, zeta, bias, hold), so changing the weights changes only the kinds.
+
+    The optional fields (``n_faulty``, ``end_probability``/``fault_duration``,
+    ``poor_contact_lo``/``poor_contact_hi``, ``stuck_bias_magnitude``) are off by default and
+    then change no draw: they use random numbers drawn after all the others.
     """
 
     model_config = _cfg
@@ -92,13 +102,40 @@ class FaultDraws(BaseModel):
     keep_base_faults: bool = Field(
         default=False, description="add to the base's faults instead of replacing them"
     )
+    n_faulty: tuple[int, int] | None = Field(
+        default=None,
+        description="draw this many faulty thrusters (uniform integer, inclusive), distinct; "
+        "each draws a kind from `kinds` (which then must not list 'normal')",
+    )
+    end_probability: float = Field(
+        default=0.0, ge=0.0, le=1.0, description="probability that a fault ends"
+    )
+    fault_duration: tuple[float, float] = Field(
+        default=(5.0, 60.0), description="s, uniform: how long a fault that ends lasts"
+    )
+    poor_contact_lo: tuple[float, float] | None = Field(
+        default=None, description="poor_contact: lo ~ U(a, b) per fault (instead of a fixed range)"
+    )
+    poor_contact_hi: tuple[float, float] | None = Field(
+        default=None,
+        description="poor_contact: [gap, top], hi ~ U(lo + gap, top) per fault (with poor_contact_lo)",
+    )
+    stuck_bias_magnitude: tuple[float, float] | None = Field(
+        default=None,
+        description="stuck: |theta_s| ~ U(a, b) N with a random sign (instead of stuck_bias)",
+    )
 
     @model_validator(mode="after")
     def _ranges(self):
-        for name in ("onset", "zeta", "stuck_bias", "poor_contact_hold", "poor_contact_zeta"):
+        names = ["onset", "zeta", "stuck_bias", "poor_contact_hold", "poor_contact_zeta",
+                 "fault_duration"]
+        names += [n for n in ("n_faulty", "poor_contact_lo", "stuck_bias_magnitude")
+                  if getattr(self, n) is not None]
+        for name in names:
             lo, hi = getattr(self, name)
             if hi < lo:
                 raise _FieldError(name, f"upper bound {hi} is below lower bound {lo}")
+        self._optional_fields()
         if self.onset[0] < 0:
             raise _FieldError("onset", "must be >= 0 s")
         if not (0.0 < self.zeta[0] and self.zeta[1] < 1.0):
@@ -122,6 +159,57 @@ class FaultDraws(BaseModel):
             if len(set(self.thrusters)) != len(self.thrusters) or min(self.thrusters) < 1:
                 raise _FieldError("thrusters", "must be distinct thruster numbers >= 1")
         return self
+
+    def _optional_fields(self) -> None:
+        given = self.model_fields_set
+        if self.n_faulty is not None:
+            if self.n_faulty[0] < 1:
+                raise _FieldError("n_faulty", "must be >= 1 (set no [faults] for none)")
+            if self.max_faulty is not None:
+                raise _FieldError("n_faulty", "not with max_faulty (n_faulty sets the number)")
+            if "normal" in self.kinds:
+                raise _FieldError(
+                    "kinds", "must not list 'normal' with n_faulty (the drawn thrusters are faulty)"
+                )
+            if self.thrusters is not None and self.n_faulty[1] > len(self.thrusters):
+                raise _FieldError(
+                    "n_faulty", f"{self.n_faulty[1]} is more than the {len(self.thrusters)} "
+                    "thrusters listed"
+                )
+        if self.fault_duration[0] <= 0:
+            raise _FieldError("fault_duration", "must be > 0 s")
+        if self.poor_contact_lo is not None:
+            if "poor_contact_zeta" in given:
+                raise _FieldError("poor_contact_lo", "not with poor_contact_zeta (give one)")
+            if self.poor_contact_hi is None:
+                raise _FieldError("poor_contact_hi", "required with poor_contact_lo")
+            gap, top = self.poor_contact_hi
+            if not 0.0 <= self.poor_contact_lo[0]:
+                raise _FieldError("poor_contact_lo", "must be >= 0")
+            if gap < 0 or top > 1.0:
+                raise _FieldError("poor_contact_hi", "[gap, top] needs gap >= 0 and top <= 1")
+            if self.poor_contact_lo[1] + gap > top:
+                raise _FieldError(
+                    "poor_contact_hi",
+                    f"lo up to {self.poor_contact_lo[1]} plus gap {gap} exceeds top {top}",
+                )
+        elif self.poor_contact_hi is not None:
+            raise _FieldError("poor_contact_hi", "only with poor_contact_lo")
+        if self.stuck_bias_magnitude is not None:
+            if "stuck_bias" in given:
+                raise _FieldError("stuck_bias_magnitude", "not with stuck_bias (give one)")
+            if self.stuck_bias_magnitude[0] < 0:
+                raise _FieldError("stuck_bias_magnitude", "must be >= 0 N")
+
+    @property
+    def extended(self) -> bool:
+        """Whether any optional draw is on (they add row columns: end, lo, hi)."""
+        return (
+            self.n_faulty is not None
+            or self.end_probability > 0
+            or self.poor_contact_lo is not None
+            or self.stuck_bias_magnitude is not None
+        )
 
 
 class Draw(BaseModel):
@@ -209,6 +297,10 @@ class Campaign(BaseModel):
         gt=0, description="m: a bounded run survives if rms_position_error_steady is below it"
     )
     vary_noise_seed: bool = Field(default=True, description="draw simulation.seed per draw")
+    feasibility_class: bool = Field(
+        default=False,
+        description="add each row's feasibility class (feasible | infeasible), from its faults",
+    )
     fixed: dict[str, Any] = Field(
         default_factory=dict, description="dotted path -> value, every run"
     )
@@ -307,7 +399,28 @@ class Campaign(BaseModel):
             mode="json",
             exclude={"runs", "controllers", "survival_threshold", "name", "description"},
         )
+        # keys added later leave the identity of a campaign that does not use them unchanged
+        # (a directory made before they existed still resumes)
+        for key, default in _LATER_KEYS.items():
+            if d.get(key) == default:
+                d.pop(key, None)
+        if d.get("faults"):
+            for key, default in _LATER_FAULT_KEYS.items():
+                if d["faults"].get(key) == default:
+                    d["faults"].pop(key, None)
         return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
+
+
+#: keys added after campaigns were first stored, with their defaults (see Campaign.identity)
+_LATER_KEYS = {"feasibility_class": False}
+_LATER_FAULT_KEYS = {
+    "n_faulty": None,
+    "end_probability": 0.0,
+    "fault_duration": [5.0, 60.0],
+    "poor_contact_lo": None,
+    "poor_contact_hi": None,
+    "stuck_bias_magnitude": None,
+}
 
 
 # ----------------------------------------------------------------------------- loading

@@ -16,6 +16,7 @@ import time
 
 import numpy as np
 
+from marine_ftc.campaign.feasibility import feasibility_class
 from marine_ftc.campaign.plan import CampaignPlan, plan_from_spec
 from marine_ftc.errors import ConfigError, MarineFTCError
 from marine_ftc.metrics import REGISTRY
@@ -53,7 +54,11 @@ def run_pair(plan: CampaignPlan, run: int, controller: str) -> dict:
     try:
         data, params = plan.scenario_dict(run, controller)
         row.update(params)
+        if plan.campaign.feasibility_class:
+            row["feasibility"] = "invalid"
         sc = validate_scenario(data)
+        if plan.campaign.feasibility_class:
+            row["feasibility"] = feasibility_class(sc)
         spec = plan.campaign.controller(controller)
         res = simulate(sc, controller=spec.name, variant=spec.variant, record_scenario=False)
         row.update(flatten_metrics(res.metrics))
