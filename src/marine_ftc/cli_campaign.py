@@ -34,7 +34,8 @@ campaign_app = typer.Typer(
     add_completion=False,
     help="Monte Carlo campaigns and parameter sweeps: `campaign FILE.toml [--out DIR] "
     "[--workers N] [--scheduler ADDRESS] [--resume] [--runs N]`, `campaign example`, "
-    "`campaign compare DIR`.",
+    "`campaign compare DIR [--reference C]`; examples: `campaign example` (paper-monte-carlo), "
+    "`campaign example random-faults`.",
 )
 
 
@@ -129,19 +130,44 @@ def run_cmd(
 
 
 @campaign_app.command("example")
-def example_cmd() -> None:
-    """Print a commented example campaign (Monte Carlo over the paper's faults, PEFC/PFC/AOFC)."""
-    from marine_ftc.campaign import EXAMPLE
+def example_cmd(
+    name: Annotated[
+        str,
+        typer.Argument(
+            help="which example: paper-monte-carlo (the default: Monte Carlo over the paper's "
+            "faults, PEFC/PFC/AOFC) or random-faults (1-3 random faults per draw, each row "
+            "with its feasibility class: the campaign of `marine-ftc benchmark`)"
+        ),
+    ] = "paper-monte-carlo",
+) -> None:
+    """Print a commented example campaign: `campaign example` (paper-monte-carlo) or
+    `campaign example random-faults`."""
+    from marine_ftc.campaign import EXAMPLES
+    from marine_ftc.errors import ConfigError
 
-    typer.echo(EXAMPLE, nl=False)
+    if name not in EXAMPLES:
+        fail(ConfigError("NAME", f"no example '{name}' (examples: {', '.join(EXAMPLES)})"))
+    typer.echo(EXAMPLES[name], nl=False)
 
 
 @campaign_app.command("compare")
 def compare_cmd(
     directory: Annotated[Path, typer.Argument(help="a campaign's output directory")],
+    reference: Annotated[
+        str | None,
+        typer.Option(help="controller the others are paired against (default: the first)"),
+    ] = None,
 ) -> None:
-    """Print the per-controller table of a campaign directory (finished or not)."""
-    from marine_ftc.campaign import RunStore, compare_table, console, summarize
+    """Print the per-controller table, survival per feasibility class, paired medians against
+    the reference controller and the regressions (runs one controller loses while another
+    holds, each with the command that reproduces it) of a campaign directory (finished or
+    not); writes the regressions' scenarios to DIR/regressions/."""
+    from marine_ftc.campaign import RunStore, console
+    from marine_ftc.campaign.compare import (
+        comparison_tables,
+        summarize_compared,
+        write_regression_scenarios,
+    )
     from marine_ftc.errors import ConfigError
 
     try:
@@ -150,9 +176,14 @@ def compare_cmd(
         if not store.has_results():
             raise ConfigError(str(directory), "no finished runs yet")
         df = store.consolidate()
+        n_expected = camp.n_runs * len(camp.controllers)
+        summary = summarize_compared(
+            df, camp, complete=len(df) >= n_expected, reference=reference
+        )
+        write_regression_scenarios(directory, camp, summary["regressions"])
     except MarineFTCError as exc:
         fail(exc)
-    n_expected = camp.n_runs * len(camp.controllers)
-    summary = summarize(df, camp, complete=len(df) >= n_expected)
-    console().print(compare_table(summary))
+    con = console()
+    for table in comparison_tables(summary):
+        con.print(table)
     typer.echo(f"{len(df)}/{n_expected} runs in {directory / 'runs.parquet'}")

@@ -53,6 +53,7 @@ from marine_ftc.campaign.report import (
 from marine_ftc.campaign.runner import CampaignOutcome, prepare_directory, run_campaign, write_report
 from marine_ftc.campaign.spec import (
     EXAMPLE,
+    EXAMPLES,
     Campaign,
     ControllerSpec,
     Draw,
@@ -67,6 +68,7 @@ __all__ = [
     "CONTROLLER_HEADER",
     "DISTRIBUTIONS",
     "EXAMPLE",
+    "EXAMPLES",
     "KEY",
     "MAX_CHUNK",
     "QUANTILES",

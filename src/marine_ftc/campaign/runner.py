@@ -12,6 +12,11 @@ from pathlib import Path
 
 import pandas as pd
 
+from marine_ftc.campaign.compare import (
+    compared_markdown,
+    summarize_compared,
+    write_regression_scenarios,
+)
 from marine_ftc.campaign.executors import (
     MAX_CHUNK,
     DaskExecutor,
@@ -23,7 +28,7 @@ from marine_ftc.campaign.executors import (
 )
 from marine_ftc.campaign.plan import CampaignPlan, campaign_spec
 from marine_ftc.campaign.plots import write_plots
-from marine_ftc.campaign.report import _json_value, summarize, summary_markdown
+from marine_ftc.campaign.report import _json_value
 from marine_ftc.campaign.spec import Campaign, check_controllers
 from marine_ftc.campaign.store import RunStore
 from marine_ftc.errors import ConfigError
@@ -267,13 +272,24 @@ def _progress(enabled: bool, total: int, completed: int, name: str):
     return _Bar(total, completed, name) if enabled else _NoBar()
 
 
-def write_report(out: str | Path, df: pd.DataFrame, camp: Campaign, complete: bool = True) -> dict:
-    """DIR/summary.json, DIR/summary.md and the plots; returns the summary."""
+def write_report(
+    out: str | Path,
+    df: pd.DataFrame,
+    camp: Campaign,
+    complete: bool = True,
+    reference: str | None = None,
+    plots: bool = True,
+) -> dict:
+    """DIR/summary.json, DIR/summary.md (with the comparison against ``reference``, default
+    the first controller, and the regressions' scenarios in DIR/regressions/) and the plots;
+    returns the summary."""
     out = Path(out)
-    summary = summarize(df, camp, complete=complete)
+    summary = summarize_compared(df, camp, complete=complete, reference=reference)
+    write_regression_scenarios(out, camp, summary["regressions"])
     (out / "summary.json").write_text(
         json.dumps(summary, indent=2, allow_nan=False, default=_json_value)
     )
-    (out / "summary.md").write_text(summary_markdown(summary))
-    write_plots(out, df, camp)
+    (out / "summary.md").write_text(compared_markdown(summary))
+    if plots:
+        write_plots(out, df, camp)
     return summary

@@ -161,7 +161,9 @@ class FaultDraws(BaseModel):
         return self
 
     def _optional_fields(self) -> None:
-        given = self.model_fields_set
+        # a field set to its default is not "given" (a stored campaign lists every field)
+        given = {n for n in ("poor_contact_zeta", "stuck_bias")
+                 if getattr(self, n) != type(self).model_fields[n].default}
         if self.n_faulty is not None:
             if self.n_faulty[0] < 1:
                 raise _FieldError("n_faulty", "must be >= 1 (set no [faults] for none)")

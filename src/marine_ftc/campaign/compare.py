@@ -1,0 +1,281 @@
+"""Controllers compared run by run: survival per feasibility class, paired medians against a
+reference controller, and the regressions (see ``docs/campaigns.md``).
+
+- **Per class**: survival (with its 95 % Wilson interval) of every controller over the runs of
+  each feasibility class (the ``feasibility`` column, :mod:`marine_ftc.campaign.feasibility`;
+  a campaign without it has the one class ``all``).
+- **Paired**: for every other controller, the median over runs of ``value / reference value``
+  for applied and command thrust, steady RMS position and heading error and update frequency.
+  A pair is the same run index (the same draws); it counts when both runs were built and stayed
+  bounded and both values are finite with a positive reference value.
+- **Regressions**: runs that one controller loses while another holds (survival as in the
+  report: no error, bounded, ``rms_position_error_steady < survival_threshold``), each with the
+  scenario of the run written out (``DIR/regressions/run-NNNNNN.toml``) and the
+  ``marine-ftc run`` command that reproduces the losing controller's row.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from marine_ftc.campaign.feasibility import CLASSES, DEFINITION
+from marine_ftc.campaign.plan import CampaignPlan
+from marine_ftc.campaign.report import _md_table, _survival, summarize, summary_markdown, survived
+from marine_ftc.campaign.spec import Campaign
+from marine_ftc.errors import ConfigError
+from marine_ftc.formatting import fmt_number
+from marine_ftc.scenario import to_toml, validate_scenario
+
+#: (metric, short name) of the paired ratios
+PAIRED = (
+    ("thrust_applied_total", "thrust applied"),
+    ("thrust_command_total", "thrust command"),
+    ("rms_position_error_steady", "RMS pos. err."),
+    ("rms_heading_error_steady", "RMS heading err."),
+    ("update_frequency", "update freq."),
+)
+#: the class of every run of a campaign without a ``feasibility`` column
+ALL = "all"
+
+
+def run_classes(df: pd.DataFrame) -> pd.Series:
+    """The feasibility class of every row (``all`` when the campaign has no classes)."""
+    if "feasibility" in df:
+        return df["feasibility"].fillna("invalid").astype(str)
+    return pd.Series(ALL, index=df.index)
+
+
+def _class_order(classes) -> list[str]:
+    present = list(dict.fromkeys(classes))
+    return [c for c in (*CLASSES, ALL) if c in present] + [c for c in present if c not in CLASSES
+                                                           and c != ALL]
+
+
+def _bounded(df: pd.DataFrame) -> pd.Series:
+    err = df["error"] if "error" in df else pd.Series("", index=df.index)
+    div = df["diverged"].astype(bool) if "diverged" in df else pd.Series(False, index=df.index)
+    return (err == "") & ~div
+
+
+def compare_runs(df: pd.DataFrame, camp: Campaign, reference: str | None = None) -> dict:
+    """The ``reference``, ``classes``, ``paired`` and ``regressions`` entries of the summary."""
+    df = df.reset_index(drop=True)
+    order = [c.key for c in camp.controllers]
+    seen = list(df["controller"].unique()) if len(df) else []
+    present = [k for k in order if k in seen] + [k for k in seen if k not in order]
+    if reference is None:
+        reference = present[0] if present else order[0]
+    elif reference not in present:
+        raise ConfigError(
+            "--reference",
+            f"'{reference}' is not a controller of this campaign (its controllers: "
+            f"{', '.join(present) or 'none yet'})",
+        )
+    d = df.assign(_ok=survived(df, camp.survival_threshold).to_numpy(),
+                  _bounded=_bounded(df).to_numpy(), _cls=run_classes(df).to_numpy())
+    out: dict = {"reference": reference, "classes": {}, "paired": {}, "regressions": []}
+    by_ctrl = {k: d[d["controller"] == k].set_index("run") for k in present}
+    ref = by_ctrl.get(reference)
+    for c in _class_order(d["_cls"]):
+        out["classes"][c] = {
+            k: _survival(g["_ok"]) for k in present
+            if len(g := by_ctrl[k][by_ctrl[k]["_cls"] == c])
+        }
+        entry = {}
+        for k in present:
+            if k == reference or ref is None:
+                continue
+            dk = by_ctrl[k]
+            runs = dk.index[dk["_bounded"] & (dk["_cls"] == c)]
+            runs = runs.intersection(ref.index[ref["_bounded"]])
+            metrics = {}
+            for name, _ in PAIRED:
+                if name not in dk or name not in ref:
+                    continue
+                a = dk.loc[runs, name].astype(float).to_numpy()
+                b = ref.loc[runs, name].astype(float).to_numpy()
+                good = np.isfinite(a) & np.isfinite(b) & (b > 0)
+                r = a[good] / b[good]
+                metrics[name] = {
+                    "pairs": int(r.size),
+                    "median_ratio": float(np.median(r)) if r.size else None,
+                }
+            entry[k] = metrics
+        if entry:
+            out["paired"][c] = entry
+    if len(d):
+        first = d.groupby("run").first()
+        table = d.pivot_table(index="run", columns="controller", values="_ok", aggfunc="first")
+        for run, row in table.iterrows():
+            row = row.dropna().astype(bool)
+            lost = [k for k in present if k in row.index and not row[k]]
+            held = [k for k in present if k in row.index and row[k]]
+            if lost and held:
+                out["regressions"].append({
+                    "run": int(run),
+                    "draw": int(first.loc[run, "draw"]) if "draw" in first else int(run),
+                    "class": str(first.loc[run, "_cls"]),
+                    "lost": lost,
+                    "held": held,
+                })
+    return out
+
+
+def summarize_compared(df: pd.DataFrame, camp: Campaign, complete: bool = True,
+                       reference: str | None = None) -> dict:
+    """The report's summary (:func:`~marine_ftc.campaign.report.summarize`) plus the
+    comparison: ``reference``, ``classes``, ``paired``, ``regressions``."""
+    summary = summarize(df, camp, complete=complete)
+    keys = [c.key for c in camp.controllers]
+    sel = df[df["controller"].isin(keys) & (df["run"] < camp.n_runs)] if len(df) else df
+    summary["feasibility_definition"] = DEFINITION if "feasibility" in df else (
+        "no feasibility column: one class, all")
+    summary.update(compare_runs(sel, camp, reference))
+    return summary
+
+
+def scenario_file(run: int) -> str:
+    """Where a run's scenario is written, relative to the campaign directory."""
+    return f"regressions/run-{run:06d}.toml"
+
+
+def reproduce_command(out: str | Path, camp: Campaign, run: int, controller: str) -> str:
+    """The ``marine-ftc run`` command that redoes the row of (run, controller)."""
+    spec = camp.controller(controller)
+    cmd = f"marine-ftc run {Path(out) / scenario_file(run)} --controller {spec.name}"
+    if spec.variant:
+        cmd += f" --variant {spec.variant}"
+    safe = "".join(ch if ch.isalnum() or ch in "-_" else "-" for ch in controller)
+    return cmd + f" --out out/{camp.name}-run-{run:06d}-{safe}"
+
+
+def write_regression_scenarios(out: str | Path, camp: Campaign, regressions: list[dict]) -> None:
+    """Write the scenario of every regression's run (its first losing controller set) and add
+    ``scenario`` and ``reproduce`` (one command per losing controller) to each entry."""
+    out = Path(out)
+    if not regressions:
+        return
+    plan = CampaignPlan(camp)
+    (out / "regressions").mkdir(parents=True, exist_ok=True)
+    for reg in regressions:
+        run, lost = reg["run"], reg["lost"]
+        path = out / scenario_file(run)
+        if not path.exists():
+            data, _ = plan.scenario_dict(run, lost[0])
+            sc = validate_scenario(data)
+            sc = sc.model_copy(update={"name": f"{camp.name}-run-{run:06d}",
+                                       "description": f"run {run} of campaign '{camp.name}'"})
+            path.write_text(to_toml(sc))
+        reg["scenario"] = scenario_file(run)
+        reg["reproduce"] = {k: reproduce_command(out, camp, run, k) for k in lost}
+
+
+def _rate(s: dict | None) -> str:
+    if not s or s["rate"] is None:
+        return "-"
+    lo, hi = s["ci95"]
+    return f"{100 * s['rate']:.1f} % [{100 * lo:.1f}, {100 * hi:.1f}] ({s['survived']}/{s['runs']})"
+
+
+def class_rows(summary: dict) -> list[list[str]]:
+    return [
+        [c, k, _rate(s)]
+        for c, per in summary.get("classes", {}).items()
+        for k, s in per.items()
+    ]
+
+
+CLASS_HEADER = ["class", "controller", "survival [95% CI] (survived/runs)"]
+PAIRED_HEADER = ["class", "controller", "pairs", *[short for _, short in PAIRED]]
+
+
+def paired_rows(summary: dict) -> list[list[str]]:
+    rows = []
+    for c, per in summary.get("paired", {}).items():
+        for k, metrics in per.items():
+            pairs = max((m["pairs"] for m in metrics.values()), default=0)
+            rows.append([c, k, str(pairs)] + [
+                fmt_number(metrics.get(name, {}).get("median_ratio")) for name, _ in PAIRED
+            ])
+    return rows
+
+
+REGRESSION_HEADER = ["run", "class", "lost", "held", "reproduce"]
+
+
+def regression_rows(summary: dict, limit: int | None = None) -> list[list[str]]:
+    regs = summary.get("regressions", [])
+    rows = []
+    for reg in regs[:limit]:
+        cmds = reg.get("reproduce") or {}
+        cmd = "; ".join(f"`{c}`" for c in cmds.values()) or reg.get("scenario", "")
+        rows.append([str(reg["run"]), reg["class"], ", ".join(reg["lost"]),
+                     ", ".join(reg["held"]), cmd])
+    return rows
+
+
+def compare_markdown(summary: dict, limit: int = 100) -> list[str]:
+    """The per-class, paired and regression sections of summary.md."""
+    if "classes" not in summary:
+        return []
+    lines = ["## Survival by feasibility class", ""]
+    if summary.get("feasibility_definition"):
+        lines += [summary["feasibility_definition"] + ".", ""]
+    lines += [*_md_table(CLASS_HEADER, class_rows(summary)), ""]
+    ref = summary.get("reference")
+    lines += [f"## Paired against `{ref}`", "",
+              f"Median over runs of (controller / {ref}), same run index; pairs where both "
+              "runs are bounded.", ""]
+    rows = paired_rows(summary)
+    lines += [*_md_table(PAIRED_HEADER, rows), ""] if rows else ["No other controller.", ""]
+    regs = summary.get("regressions", [])
+    lines += ["## Regressions", "",
+              f"Runs one controller loses while another holds: {len(regs)}."
+              + (f" The first {limit} (all in summary.json):" if len(regs) > limit else ""), ""]
+    if regs:
+        lines += [*_md_table(REGRESSION_HEADER, regression_rows(summary, limit)), ""]
+    return lines
+
+
+def compared_markdown(summary: dict) -> str:
+    """summary.md: the report's Markdown followed by the comparison sections."""
+    return summary_markdown(summary).rstrip("\n") + "\n\n" + "\n".join(compare_markdown(summary))
+
+
+def comparison_tables(summary: dict, limit: int = 30) -> list:
+    """Rich tables for ``campaign compare``: per controller, per class, paired, regressions."""
+    from rich.table import Table
+
+    from marine_ftc.campaign.report import compare_table
+
+    tables = [compare_table(summary)]
+    if "classes" not in summary:
+        return tables
+    t = Table(title="survival by feasibility class", caption=summary.get("feasibility_definition"))
+    for j, h in enumerate(CLASS_HEADER):
+        t.add_column(h, justify="left" if j < 2 else "right")
+    for row in class_rows(summary):
+        t.add_row(*row)
+    tables.append(t)
+    rows = paired_rows(summary)
+    if rows:
+        ref = summary["reference"]
+        t = Table(title=f"paired against {ref}: median of (controller / {ref}) over runs both "
+                  "keep bounded")
+        for j, h in enumerate(PAIRED_HEADER):
+            t.add_column(h, justify="left" if j < 2 else "right")
+        for row in rows:
+            t.add_row(*row)
+        tables.append(t)
+    regs = summary.get("regressions", [])
+    t = Table(title=f"regressions: {len(regs)} runs one controller loses while another holds"
+              + (f" (first {limit}; all in summary.json)" if len(regs) > limit else ""))
+    for h in REGRESSION_HEADER:
+        t.add_column(h, overflow="fold")
+    for row in regression_rows(summary, limit):
+        t.add_row(*[c.replace("`", "") for c in row])
+    tables.append(t)
+    return tables
