@@ -1,0 +1,64 @@
+"""``marine-ftc benchmark``: the versioned controller suite (see ``docs/benchmark.md``)."""
+
+from __future__ import annotations
+
+import signal
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from marine_ftc.cli_common import fail
+from marine_ftc.errors import MarineFTCError
+
+
+def _sigterm_as_interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
+def benchmark_cmd(
+    controllers: Annotated[
+        list[str] | None,
+        typer.Argument(
+            help="controllers to score (`marine-ftc controllers`; name or name:variant); "
+            "pefc and aofc are always added as references",
+            show_default=False,
+        ),
+    ] = None,
+    out: Annotated[Path, typer.Option(help="output directory")] = Path("out/benchmark"),
+    draws: Annotated[int, typer.Option(help="draws of the random-fault campaign")] = 50,
+    workers: Annotated[
+        int | None,
+        typer.Option(help="local worker processes (default: all cores; 0: in this process)"),
+    ] = None,
+    progress: Annotated[bool, typer.Option(help="show a progress bar")] = True,
+) -> None:
+    """Score controllers on the fixed, versioned suite (paper, paper-slow-contact, the
+    random-fault campaign): DIR/scorecard.md and DIR/scorecard.json. Resumable: rerun the same
+    command to finish an interrupted suite (only missing runs are computed)."""
+    from marine_ftc.benchmark import SUITE_VERSION, run_benchmark
+
+    old = signal.signal(signal.SIGTERM, _sigterm_as_interrupt)
+    try:
+        typer.echo(f"benchmark suite {SUITE_VERSION}: {draws} random-fault draws -> {out}", err=True)
+        res = run_benchmark(list(controllers or []), out, draws=draws, workers=workers,
+                            progress=progress)
+    except MarineFTCError as exc:
+        fail(exc)
+    except OSError as exc:
+        typer.echo(f"error: {exc}", err=True)
+        raise typer.Exit(1) from None
+    finally:
+        signal.signal(signal.SIGTERM, old)
+    for note in res.notes:
+        typer.echo(f"note: {note}", err=True)
+    if res.interrupted:
+        typer.echo(f"interrupted: finished runs are kept in {out}; rerun the same command to "
+                   "continue", err=True)
+        raise typer.Exit(130)
+    typer.echo((out / "scorecard.md").read_text())
+    computed = sum(res.computed.values())
+    skipped = sum(res.skipped.values())
+    typer.echo(f"{computed} runs computed, {skipped} already there, {res.bounds_computed} lower "
+               f"bounds computed; wrote {out / 'scorecard.md'}, {out / 'scorecard.json'}",
+               err=True)
