@@ -23,7 +23,14 @@ import pandas as pd
 
 from marine_ftc.campaign.feasibility import CLASSES, DEFINITION
 from marine_ftc.campaign.plan import CampaignPlan
-from marine_ftc.campaign.report import _md_table, _survival, summarize, summary_markdown, survived
+from marine_ftc.campaign.report import (
+    _md_table,
+    _survival,
+    compare_table,
+    summarize,
+    summary_markdown,
+    survived,
+)
 from marine_ftc.campaign.spec import Campaign
 from marine_ftc.errors import ConfigError
 from marine_ftc.formatting import fmt_number
@@ -137,6 +144,11 @@ def summarize_compared(df: pd.DataFrame, camp: Campaign, complete: bool = True,
     return summary
 
 
+def regressions_of(df: pd.DataFrame, camp: Campaign) -> list[dict]:
+    """The regressions of a run table (run, draw, class, lost, held); no file written."""
+    return compare_runs(df, camp)["regressions"]
+
+
 def scenario_file(run: int) -> str:
     """Where a run's scenario is written, relative to the campaign directory."""
     return f"regressions/run-{run:06d}.toml"
@@ -248,8 +260,6 @@ def compared_markdown(summary: dict) -> str:
 def comparison_tables(summary: dict, limit: int = 30) -> list:
     """Rich tables for ``campaign compare``: per controller, per class, paired, regressions."""
     from rich.table import Table
-
-    from marine_ftc.campaign.report import compare_table
 
     tables = [compare_table(summary)]
     if "classes" not in summary:
