@@ -82,6 +82,47 @@ class CompiledController:
         return self._cmd.copy(), self._diag[: len(self.diagnostic_names)].copy()
 
 
+class KernelController:
+    """A controller from outside the package whose step is its own numba kernel,
+    ``kernel(p, s, t, x, ref, cmd, diag) -> status`` on flat parameter and state arrays (the
+    signature of the built-in kernels). The compiled loop cannot reach it (it dispatches on
+    the built-in ``KIND`` constants), so it runs in the Python loop, which calls ``kernel``
+    once per tick straight into its buffers (no Python ``step`` in between); a non-zero
+    status gives a NaN command (the run stops, signal ``command``).
+
+    Subclass with ``kernel = staticmethod(<njit function>)``, or pass ``kernel=``.
+    """
+
+    kernel = None
+
+    def __init__(self, name: str, params: np.ndarray, state0: np.ndarray, n_thrusters: int,
+                 diagnostic_names: tuple[str, ...] = (), kernel=None):
+        if kernel is not None:
+            self.kernel = kernel
+        if self.kernel is None:
+            raise ValueError(f"{type(self).__name__}: give the step kernel (class attribute "
+                             "`kernel` or the `kernel=` argument)")
+        self.name = name
+        self.params = np.ascontiguousarray(params, dtype=np.float64)
+        self._state0 = np.ascontiguousarray(state0, dtype=np.float64)
+        self.n_thrusters = int(n_thrusters)
+        self.diagnostic_names = tuple(diagnostic_names)
+        self.state = self._state0.copy()
+
+    def reset(self) -> None:
+        self.state = self._state0.copy()
+
+    def step(self, t: float, state: np.ndarray, reference: np.ndarray):
+        cmd = np.zeros(self.n_thrusters)
+        diag = np.zeros(len(self.diagnostic_names))
+        status = self.kernel(self.params, self.state, float(t),
+                             np.ascontiguousarray(state, dtype=np.float64),
+                             np.ascontiguousarray(reference, dtype=np.float64), cmd, diag)
+        if status != 0:
+            cmd[:] = np.nan
+        return cmd, diag
+
+
 def check_controller(controller, n_thrusters: int | None = None) -> None:
     """Verify an object against the controller protocol (like Gymnasium's env checker).
 

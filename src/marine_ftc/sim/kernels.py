@@ -215,3 +215,34 @@ def run_loop(kind: int, params: np.ndarray, state: np.ndarray, x: np.ndarray, dt
         if code != 0:
             return j + 1, code
     return n_ticks, 0
+
+
+@njit(cache=True)
+def python_loop_ticks(cmd: np.ndarray, diag: np.ndarray, x: np.ndarray, dt: float, n_sub: int,
+                      n_ticks: int, plant: Plant, faults: FaultTables, current: CurrentTables,
+                      bounds: np.ndarray, logs: RunLogs):
+    """The plant side of the Python loop, as a generator: the Python controller writes tick
+    ``j``'s command and diagnostics into ``cmd`` and ``diag`` (shared arrays) and resumes it;
+    it logs them, checks them, advances ``x`` (shared) over the tick and yields 0, or the
+    divergence code (and stops). The same operations as :func:`run_loop` after the controller
+    step, but its arguments are unboxed once per run instead of once per tick."""
+    n = plant.theta_max.shape[0]
+    n_diag = logs.diag.shape[1]
+    work = PlantWork(np.ones(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(3))
+    for j in range(n_ticks):
+        for a in range(6):
+            logs.x[j, a] = x[a]
+        yield 0
+        for i in range(n):
+            logs.command_raw[j, i] = cmd[i]
+        for q in range(n_diag):
+            logs.diag[j, q] = diag[q]
+        code = check_output(cmd, diag, n_diag)
+        if code != 0:
+            yield code
+            return
+        advance(x, cmd, j * n_sub, n_sub, dt, plant, faults, current, work, tick_log(logs, j))
+        code = check_state(x, bounds)
+        if code != 0:
+            yield code
+            return

@@ -10,7 +10,7 @@ import numpy as np
 import xarray as xr
 
 from marine_ftc.config.scenario import Scenario
-from marine_ftc.controllers.base import CompiledController, Controller, check_controller
+from marine_ftc.controllers.base import CompiledController, Controller, KernelController, check_controller
 from marine_ftc.controllers.dispatch import KINDS
 from marine_ftc.errors import DivergenceError
 from marine_ftc.metrics import compute_metrics
@@ -21,12 +21,9 @@ from marine_ftc.sim.kernels import (
     DIV_DIAG0,
     DIV_UNKNOWN_CONTROLLER,
     RunLogs,
-    advance,
-    check_state,
-    plant_work,
+    python_loop_ticks,
     run_logs,
     run_loop,
-    tick_log,
 )
 from marine_ftc.vehicle import STATE_NAMES
 
@@ -101,24 +98,30 @@ def run_inputs(inp: SimulationInputs, progress=None) -> SimulationResult:
 
 
 def _python_loop(inp: SimulationInputs, ctrl: Controller, x: np.ndarray, logs: RunLogs, progress):
-    work = plant_work(inp.theta_max.shape[0])
-    plant = inp.plant_bundle
+    """Tick by tick: the controller's ``step`` in Python, the rest (logs, checks, the plant over
+    the tick) in the compiled generator :func:`~marine_ftc.sim.kernels.python_loop_ticks`,
+    resumed once per tick. A :class:`~marine_ftc.controllers.base.KernelController` is stepped
+    through its numba kernel straight into the shared buffers."""
+    n = inp.theta_max.shape[0]
+    cmd = np.zeros(n)
+    diag = np.zeros(logs.diag.shape[1])
+    ticks = python_loop_ticks(cmd, diag, x, inp.dt, inp.n_sub, inp.n_ticks, inp.plant_bundle,
+                              inp.faults, inp.dist, inp.bounds, logs)
     ts = inp.n_sub * inp.dt
+    ref_tab = inp.ref_tab
     N = inp.n_ticks
+    kernel = ctrl.kernel if isinstance(ctrl, KernelController) else None
+    step = ctrl.step
+    next(ticks)  # logs x(t_0)
     for j in range(N):
-        logs.x[j] = x
-        cmd, diag = ctrl.step(j * ts, x.copy(), inp.ref_tab[j])
-        cmd = np.asarray(cmd, dtype=np.float64)
-        logs.command_raw[j] = cmd
-        logs.diag[j] = diag
-        if not np.all(np.isfinite(cmd)):
-            return j + 1, DIV_COMMAND
-        bad = np.flatnonzero(~np.isfinite(np.asarray(diag, dtype=float)))
-        if bad.size:
-            return j + 1, DIV_DIAG0 + int(bad[0])
-        advance(x, cmd, j * inp.n_sub, inp.n_sub, inp.dt, plant, inp.faults, inp.dist, work,
-                tick_log(logs, j))
-        code = check_state(x, inp.bounds)
+        if kernel is not None:
+            if kernel(ctrl.params, ctrl.state, j * ts, x.copy(), ref_tab[j], cmd, diag) != 0:
+                cmd[:] = np.nan
+        else:
+            c, d = step(j * ts, x.copy(), ref_tab[j])
+            cmd[:] = c
+            diag[:] = d
+        code = next(ticks, 0)
         if code:
             return j + 1, code
         if progress is not None and j % 500 == 0:
