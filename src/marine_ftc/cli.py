@@ -62,18 +62,36 @@ def check(
     try:
         sc = load_scenario(file, controller, variant)
     except ConfigError as exc:
-        fail(exc)
+        fail(_option_named(exc, controller))
     typer.echo(f"ok: scenario '{sc.name}', {len(sc.thrusters.G[0])} thrusters, "
                f"{len(sc.faults)} faults, {sc.simulation.duration:g} s, controller {controller or sc.controller.name}")
 
 
+def _option_named(exc: MarineFTCError, controller: str | None) -> MarineFTCError:
+    """A problem of the controller given with ``--controller`` names that option."""
+    if controller is None or not isinstance(exc, ConfigError):
+        return exc
+    lines = [("--controller:" + ln.split(":", 1)[1]) if ln.startswith(("controller:", "controller.name:"))
+             else ln for ln in exc.lines]
+    return ConfigError.from_lines(lines)
+
+
 @app.command("controllers")
 def controllers_cmd() -> None:
-    """List the registered controllers."""
-    from marine_ftc.config.controllers import CATALOGUE
+    """List the controllers: the built-ins and those installed packages declare (entry points
+    of `marine_ftc.controllers`); any `package.module:attr` can be named too."""
+    from marine_ftc.config.controllers import CATALOGUE, external_controller, installed_controllers
 
     for name in sorted(CATALOGUE):
         typer.echo(f"{name:10s} {CATALOGUE[name].doc}")
+    for name, ref in sorted(installed_controllers().items()):
+        if name in CATALOGUE:
+            continue
+        try:
+            doc = external_controller(name).doc
+        except ValueError as exc:
+            doc = f"(cannot be loaded: {exc})"
+        typer.echo(f"{name:10s} {doc} [{ref}]")
 
 
 @app.command("metrics")
@@ -130,7 +148,7 @@ def run(
             sc = sc.model_copy(update={"simulation": sc.simulation.model_copy(update={"seed": seed})})
         res = _run_with_progress(sc, controller, variant)
     except MarineFTCError as exc:
-        fail(exc)
+        fail(_option_named(exc, controller))
     name = res.dataset.attrs["controller"]
     title = f"{sc.name} / {name}" + (f" ({res.dataset.attrs.get('controller_variant')})"
                                       if res.dataset.attrs.get("controller_variant") else "")
@@ -183,14 +201,13 @@ def reproduce(
     """Redo the paper's study: Table 2, Figures 5-12, lower bound, report (DIR/report.md)."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
-    from marine_ftc.controllers import controller_names
+    from marine_ftc.config.controllers import name_problem
     from marine_ftc.reproduce import reproduce as run_study
 
     names = [c.strip() for c in controllers.split(",") if c.strip()]
-    unknown = [c for c in names if c not in controller_names()]
-    if unknown:
-        fail(ConfigError("--controllers", f"unknown controller(s) {', '.join(unknown)} "
-                          f"(known: {', '.join(controller_names())})"))
+    problems = [p for p in map(name_problem, names) if p is not None]
+    if problems:
+        fail(ConfigError.from_lines([f"--controllers: {p}" for p in problems]))
     total = seeds * (len(names) + 1)
     with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
                   TimeElapsedColumn(), transient=True) as prog:

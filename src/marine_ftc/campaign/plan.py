@@ -25,7 +25,7 @@ import numpy as np
 
 from marine_ftc.campaign.paths import _locate, parse_path, set_path
 from marine_ftc.campaign.spec import Campaign, resolve_base
-from marine_ftc.controllers import controller_names
+from marine_ftc.config.controllers import name_problem
 from marine_ftc.errors import ConfigError
 from marine_ftc.scenario import validate_scenario
 
@@ -224,7 +224,11 @@ class CampaignPlan:
             except KeyError as exc:
                 raise ConfigError(label, f"'{path}': {exc.args[0]}") from None
         base_ctrl = self.base["controller"]
-        known = controller_names()
+        missing = {j: name_problem(c.name) for j, c in enumerate(camp.controllers)}
+        for j, c in enumerate(camp.controllers):
+            # an outside controller (package.module:attr) cannot be registered later
+            if ":" in c.name and missing[j] is not None:
+                raise ConfigError(f"controllers[{j}]", missing[j])
         for g in range(min(camp.n_grid, 256)):
             data, _ = self.scenario_dict(g, camp.controllers[0].key)
             where = f"grid point {g}" if camp.grid else "run 0"
@@ -240,7 +244,7 @@ class CampaignPlan:
             for j, c in enumerate(camp.controllers):
                 # a name not (yet) registered is reported by check_controllers; its scenario is
                 # checked with the base's controller, so the draws are checked all the same
-                ctrl = (c.name, c.variant) if c.name in known else (base_ctrl["name"], base_ctrl["variant"])
+                ctrl = (c.name, c.variant) if missing[j] is None else (base_ctrl["name"], base_ctrl["variant"])
                 data["controller"].update(name=ctrl[0], variant=ctrl[1])
                 try:
                     validate_scenario(data)

@@ -23,8 +23,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from marine_ftc.campaign.paths import _flatten, parse_path
-from marine_ftc.config.controllers import current_path
-from marine_ftc.controllers import controller_names
+from marine_ftc.config.controllers import current_path, name_problem
 from marine_ftc.errors import ConfigError
 from marine_ftc.faults import FAULT_KINDS
 from marine_ftc.scenario import (
@@ -349,10 +348,9 @@ def resolve_base(base, root: Path | None = None) -> dict:
 
 
 def check_controllers(camp: Campaign) -> None:
-    """Every controller of the campaign is registered, else :class:`ConfigError`."""
-    known = controller_names()
+    """Every controller of the campaign is registered, installed or importable
+    (``package.module:attr``), else :class:`ConfigError` naming ``controllers[j]``."""
     for j, c in enumerate(camp.controllers):
-        if c.name not in known:
-            raise ConfigError(
-                f"controllers[{j}]", f"unknown controller '{c.name}' (known: {', '.join(known)})"
-            )
+        problem = name_problem(c.name)
+        if problem is not None:
+            raise ConfigError(f"controllers[{j}]", problem)

@@ -8,14 +8,17 @@ because both call :func:`controller_problems`.
 
 from __future__ import annotations
 
+import importlib
 import warnings
 from collections.abc import Callable
-from typing import Literal, NamedTuple
+from importlib import metadata
+from typing import Any, Literal, NamedTuple
 
-from pydantic import BaseModel, Field, model_validator
+from pydantic import BaseModel, Field, ValidationError, model_validator
 
 from marine_ftc.config.base import FROZEN as _cfg
 from marine_ftc.config.base import Triple
+from marine_ftc.config.messages import pydantic_lines
 from marine_ftc.config.sections import KinematicConfig
 
 Problems = list[tuple[str, str]]  # (field relative to the controller's section, problem)
@@ -343,6 +346,11 @@ class ControllerConfig(BaseModel):
     pefc_fa: PEFCConfig = Field(default_factory=pefc_fa_defaults,
                                 description="gains of pefc-fa (docs/pefc_fa.md)")
     aofc: AOFCConfig = AOFCConfig()
+    params: dict[str, Any] = Field(
+        default_factory=dict,
+        description="gains of a controller from outside the package (`package.module:attr` or "
+        "an entry point of `marine_ftc.controllers`), handed to its builder; checked against "
+        "its `params_model` when it declares one")
 
 
 # ----------------------------------------------------------------------------- catalogue
@@ -356,6 +364,7 @@ class ControllerEntry(NamedTuple):
     builder: str | Callable
     doc: str
     variants: tuple[str, ...] = ("default",)
+    params_model: type[BaseModel] | None = None  # validates the section (outside controllers)
 
 
 #: name -> entry; the built-ins, plus whatever :func:`marine_ftc.controllers.register` adds
@@ -381,9 +390,96 @@ CATALOGUE: dict[str, ControllerEntry] = {
 }
 
 
+# ----------------------------------------------------------------------------- outside controllers
+
+#: the entry-point group in which an installed package declares its controllers
+#: (``name = "package.module:attr"``); listed by reading package metadata, imported when used
+ENTRY_POINT_GROUP = "marine_ftc.controllers"
+
+#: the section of the scenario whose free table an outside controller's builder receives
+EXTERNAL_SECTION = "params"
+
+
+def installed_controllers() -> dict[str, str]:
+    """name -> ``"package.module:attr"`` of every controller an installed package declares in
+    the :data:`ENTRY_POINT_GROUP` entry points (package metadata only: nothing is imported)."""
+    return {ep.name: ep.value for ep in metadata.entry_points(group=ENTRY_POINT_GROUP)}
+
+
+def known_controllers() -> list[str]:
+    """Every controller that can be named: the catalogue's and the installed ones, sorted."""
+    return sorted(set(CATALOGUE) | set(installed_controllers()))
+
+
+def external_controller(name: str) -> ControllerEntry:
+    """The entry of a controller from outside the package: ``name`` is
+    ``"package.module:attr"`` or an installed entry point's name. ``attr`` is a builder
+    ``(params, ctx, variant) -> controller`` or a class with that constructor; it may declare
+    ``params_model`` (a pydantic model of ``[controller.params]``, whose ``problems(n_thrusters,
+    sample_time)`` method, if any, is called as the built-ins' is) and ``variants``.
+    Raises :class:`ValueError` with a one-line reason (not importable, no such attribute, ...)."""
+    ref = name if ":" in name else installed_controllers().get(name)
+    if ref is None:
+        raise ValueError(f"unknown controller '{name}' (known: {', '.join(known_controllers())}; "
+                         "or 'package.module:attr')")
+    module, _, attr = ref.partition(":")
+    if not module.strip() or not attr.strip():
+        raise ValueError(f"'{ref}' is not of the form 'package.module:attr'")
+    try:
+        obj = importlib.import_module(module)
+    except Exception as exc:  # any failure of a plugin's import is the user's input problem
+        raise ValueError(f"cannot import module '{module}' of '{ref}' ({type(exc).__name__}: {exc})") from None
+    for part in attr.split("."):
+        if not hasattr(obj, part):
+            raise ValueError(f"module '{module}' has no attribute '{attr}'")
+        obj = getattr(obj, part)
+    if not callable(obj):
+        raise ValueError(f"'{ref}' is not callable: give a builder (params, ctx, variant) -> "
+                         "controller, or a controller class with that constructor")
+    model = getattr(obj, "params_model", None)
+    if model is not None and not (isinstance(model, type) and issubclass(model, BaseModel)):
+        raise ValueError(f"'{ref}'.params_model is not a pydantic model class")
+    variants = tuple(getattr(obj, "variants", ("default",)))
+    if not variants or not all(isinstance(v, str) for v in variants):
+        raise ValueError(f"'{ref}'.variants must be a non-empty sequence of names")
+    doc = ((getattr(obj, "__doc__", None) or "").strip().splitlines() or [ref])[0]
+    return ControllerEntry(EXTERNAL_SECTION, obj, doc, variants, model)
+
+
+def controller_entry(name: str) -> ControllerEntry:
+    """The entry of controller ``name``: a catalogue name, an installed entry point or
+    ``"package.module:attr"`` (:func:`external_controller`); :class:`ValueError` if none."""
+    entry = CATALOGUE.get(name)
+    return entry if entry is not None else external_controller(name)
+
+
+def name_problem(name: str) -> str | None:
+    """Why ``name`` names no controller (``None`` if it names one): unknown, or an outside
+    controller that cannot be imported. Package metadata is read only for a name the catalogue
+    does not hold (``check`` of a built-in controller stays as fast as before)."""
+    if name in CATALOGUE:
+        return None
+    if ":" not in name and name not in installed_controllers():
+        return f"unknown controller '{name}' (known: {', '.join(known_controllers())})"
+    try:
+        controller_entry(name)
+    except ValueError as exc:
+        return str(exc)
+    return None
+
+
+def section_config(controller: ControllerConfig, entry: ControllerEntry):
+    """What the builder of ``entry`` receives: its ``[controller.<section>]`` gains, validated
+    by its ``params_model`` if it declares one (:class:`ValidationError` otherwise)."""
+    section = getattr(controller, entry.section, None)
+    if entry.params_model is not None:
+        return entry.params_model.model_validate(section or {})
+    return section
+
+
 def resolve_variant(name: str, variant: str | None) -> str:
     """The variant a controller runs (its default if ``None``); :class:`ValueError` if unknown."""
-    entry = CATALOGUE[name]
+    entry = controller_entry(name)
     if variant is None:
         return entry.variants[0]
     if variant not in entry.variants:
@@ -397,14 +493,19 @@ def controller_problems(controller: ControllerConfig, name: str, variant: str | 
                         n_thrusters: int, sample_time: float) -> list[str]:
     """Every reason the controller ``name`` (variant) cannot be built for this vehicle, as
     ``"field: problem"`` lines; empty if it can. ``check`` and ``run`` both call this."""
-    if name not in CATALOGUE:
-        return [f"controller.name: unknown controller '{name}' (known: {', '.join(sorted(CATALOGUE))})"]
-    entry = CATALOGUE[name]
+    problem = name_problem(name)
+    if problem is not None:
+        return [f"controller.name: {problem}"]
+    entry = controller_entry(name)
     try:
         resolve_variant(name, variant)
     except ValueError as exc:
         return [f"controller.variant: {exc}"]
-    section = getattr(controller, entry.section, None)
+    try:
+        section = section_config(controller, entry)
+    except ValidationError as exc:
+        return [f"controller.{entry.section}" + ("" if line.startswith("<top>:") else ".")
+                + line.removeprefix("<top>") for line in pydantic_lines(exc)]
     problems = getattr(section, "problems", None)
     if problems is None:
         return []

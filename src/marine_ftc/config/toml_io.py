@@ -53,6 +53,10 @@ def _fill(container, model: BaseModel, comments: bool) -> None:
         if isinstance(v, list) and v and isinstance(v[0], BaseModel):
             tables.append((name, info, v))
             continue
+        if isinstance(v, dict):  # a free table ([controller.params]); absent when empty
+            if v:
+                tables.append((name, info, v))
+            continue
         if v is None:
             if comments:
                 container.add(tomlkit.comment(f"{name} = ...  ({info.description or 'optional'}; unset)"))
@@ -65,6 +69,9 @@ def _fill(container, model: BaseModel, comments: bool) -> None:
             item.comment(info.description)
         container.add(name, item)
     for name, _info, v in tables:
+        if isinstance(v, dict):
+            container.add(name, tomlkit.item(v))
+            continue
         if isinstance(v, list):
             if not v:
                 if comments:
