@@ -23,7 +23,11 @@ from marine_ftc.controllers.base import KernelController, check_controller
 from marine_ftc.errors import ConfigError
 from marine_ftc.simulate import compile_scenario, simulate
 
-pytest.importorskip("marine_ftc_pid", reason="pip install -e examples/marine-ftc-pid")
+try:
+    import marine_ftc_pid  # noqa: F401
+except ImportError:  # the README's test command installs it; a skip would hide a broken install
+    pytest.fail("the example plugin is not installed: pip install -e examples/marine-ftc-pid",
+                pytrace=False)
 
 PID = "marine_ftc_pid.pid:PIDController"
 QP = "marine_ftc_pid.qp:QPController"

@@ -29,6 +29,8 @@ class PIDController:
         self.sample_time = float(ctx.sample_time)
         self.plant = np.asarray(ctx.plant, dtype=float)
         self.g_pinv = np.linalg.pinv(self.G)
+        self._rows = self.g_pinv.tolist()  # per-tick arithmetic on floats, not NumPy scalars
+        self._limits = self.theta_max.tolist()
         self.integral = [0.0, 0.0, 0.0]
 
     registered_name = "pid"
@@ -39,7 +41,8 @@ class PIDController:
     def force(self, state, ref) -> tuple[float, float, float]:
         """The generalized force (body frame) the PID asks for; updates the integral."""
         g = self.gains
-        x, y, psi, u, v, r = (float(a) for a in state)
+        x, y, psi, u, v, r = state.tolist()
+        ref = ref.tolist()
         c, s = math.cos(psi), math.sin(psi)
         e = (ref[0] - x, ref[1] - y, math.remainder(ref[2] - psi, 2.0 * math.pi))
         de = (ref[3] - (u * c - v * s), ref[4] - (u * s + v * c), ref[5] - r)
@@ -63,7 +66,10 @@ class PIDController:
 
     def allocate(self, tau) -> tuple[np.ndarray, tuple[float, ...]]:
         """Thrust for ``tau``: G^+ tau, clipped to +-theta_max; no extra diagnostics."""
-        return np.clip(self.g_pinv @ np.asarray(tau), -self.theta_max, self.theta_max), ()
+        t0, t1, t2 = tau
+        out = [min(max(a * t0 + b * t1 + c * t2, -lim), lim)
+               for (a, b, c), lim in zip(self._rows, self._limits, strict=True)]
+        return np.array(out), ()
 
     def step(self, t: float, state: np.ndarray, reference: np.ndarray):
         theta, extra = self.allocate(self.force(state, reference))
