@@ -30,3 +30,8 @@ def hold(params: dict, ctx, variant: str):
 
 
 NOT_CALLABLE = 3
+
+
+def wrong_size(params: dict, ctx, variant: str):
+    """Builds a controller for one thruster too many"""
+    return _Hold(0.0, ctx.n_thrusters + 1)

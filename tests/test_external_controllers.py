@@ -148,6 +148,14 @@ def test_unimportable_controllers_are_config_errors(ref, field, text):
     assert exc.value.field == field and text in exc.value.problem
 
 
+def test_a_builder_that_returns_no_controller_is_a_config_error():
+    with pytest.raises(ConfigError) as exc:
+        simulate(builtin_scenario("calm"), "outside_controllers:wrong_size")
+    assert "is not a controller: controller drives 5 thrusters, the vehicle has 4" in exc.value.problem
+    r = CliRunner().invoke(app, ["run", "calm", "--controller", "outside_controllers:wrong_size"])
+    assert r.exit_code == 2 and r.output.startswith("error: --controller: 'outside_controllers:")
+
+
 def _cli(*args):
     return CliRunner().invoke(app, [str(a) for a in args])
 
@@ -309,3 +317,19 @@ def test_a_campaign_names_the_bad_controller():
     with pytest.raises(ConfigError) as exc:
         check_controllers(camp)
     assert exc.value.field == "controllers[1]"
+
+
+def test_a_campaign_grid_over_plugin_gains_is_checked_per_point(tmp_path):
+    data = {"name": "g", "seed": 1, "runs": 1, "controllers": ["pid"], "survival_threshold": 0.5,
+            "base": {"name": "inline", "disturbance": {"enabled": False},
+                     "controller": {"params": {"kp": [0.25, 0.25, 0.5]}}},
+            "fixed": {"simulation.duration": 20.0, "simulation.transient": 5.0},
+            "grid": {"controller.params.kp": [[0.25, 0.25, 0.5], [-1.0, 0.25, 0.5]]}}
+    with pytest.raises(ConfigError) as exc:
+        validate_campaign(data)
+    assert exc.value.lines == ("grid.controller.params.kp: grid point 1 makes an invalid scenario: "
+                               "controller.params: kp[0] must be > 0 (controller 'pid')",)
+    data["grid"]["controller.params.kp"][1] = [0.05, 0.05, 0.1]
+    res = run_campaign(validate_campaign(data), tmp_path / "o", workers=0, progress=False, report=False)
+    soft, stiff = sorted(res.table["rms_position_error_steady"])[::-1]
+    assert res.errors == 0 and soft > 2 * stiff

@@ -24,6 +24,7 @@ from marine_ftc.config.controllers import (
     known_controllers,
     section_config,
 )
+from marine_ftc.controllers.base import check_controller
 from marine_ftc.errors import ConfigError
 
 #: the live registry (the catalogue itself: one table for built-ins and added controllers)
@@ -61,4 +62,11 @@ def build_controller(name: str, controller_cfg, ctx, variant: str | None = None)
         raise ConfigError.from_lines(lines)
     entry = controller_entry(name)
     variant = variant if variant is not None else entry.variants[0]
-    return _resolve(entry.builder)(section_config(controller_cfg, entry), ctx, variant)
+    ctrl = _resolve(entry.builder)(section_config(controller_cfg, entry), ctx, variant)
+    if name not in REGISTRY:  # from outside the package: what it built must be a controller
+        try:
+            check_controller(ctrl, ctx.n_thrusters)
+        except (TypeError, ValueError) as exc:
+            raise ConfigError("controller.name", f"'{name}' built {type(ctrl).__name__}, which "
+                              f"is not a controller: {exc}") from None
+    return ctrl
