@@ -1,6 +1,8 @@
 """marine-ftc reproduce: Table 2 with the paper's numbers, eight figures, seed aggregation."""
 
+import base64
 import json
+import re
 
 import numpy as np
 import pytest
@@ -144,3 +146,140 @@ def test_lower_bound_ratios_are_thrust_over_the_bound(single):
             assert np.isfinite(m[key]) and m[key] > 0, (name, key)
             assert m[key] == pytest.approx(m[thrust] / lb[bound], rel=1e-12), (name, key)
         assert lb["consistent_applied"] >= lb["strict_applied"] > 0
+
+
+# ----------------------------------------------------------------------------- report.html, honesty
+
+def _pefc_mech(out):
+    return json.loads((out / "metrics.json").read_text())["mechanisms"]["pefc"]
+
+
+def test_report_numbers_are_the_runs(study):
+    """The report's figures equal metrics.json's: the third reading, the mechanisms, the scale."""
+    from marine_ftc.report.paper import _num
+
+    out, _ = study
+    data = json.loads((out / "metrics.json").read_text())
+    md = (out / "report.md").read_text()
+    page = (out / "report.html").read_text()
+    pe = data["controllers"]["pefc"]
+    # the third reading, zeta sat(command): equal to applied where no thruster is stuck, and the
+    # stuck thruster's share is the applied one minus its stuck bias (50 N from 40 s on)
+    assert pe["thrust_effective"][0] == pytest.approx(pe["thrust_applied"][0], rel=1e-9)
+    assert pe["thrust_applied"][2] - pe["thrust_effective"][2] == pytest.approx(50.0 * 5.0, rel=1e-6)
+    row = "| PEFC (ours, zeta x command) | " + " | ".join(_num(v) for v in pe["thrust_effective"])
+    assert row in md
+    mech = data["mechanisms"]["pefc"]
+    for text in (f"{mech['events_total']} events over {mech['samples']} samples",
+                 f"zeta_hat stays in [{mech['zeta_hat_min']:.5f}, {mech['zeta_hat_max']:.5f}]",
+                 f"adds at most {_num(mech['fault_compensation_max_N'], 2)} N"):
+        assert text in md and text in page
+    # R12: the command is the projection of the held virtual input, to round-off
+    assert mech["projection_gap_max_N"] < 1e-9
+    assert 0.99 < mech["zeta_hat_min"] <= mech["zeta_hat_max"] <= 1.0
+    assert mech["events_total"] == sum(mech["events"]) > 0
+    facts = data["scenario_facts"]
+    assert f"needs {_num(facts['surge_drag_N'], 0)} N of surge force" in md
+    assert f"at least {_num(facts['cruise_thrust_N'], 0)} N of summed thrust" in md
+    assert f"over {_num(facts['duration_s'], 0)} s" in md and facts["duration_s"] == 45.0
+    assert "not unique" in md and "degenerate" in md
+
+
+@pytest.fixture(scope="module")
+def other_vehicle(tmp_path_factory):
+    """Another scenario: half the surge damping, another start, 10 s; its report must follow."""
+    base = _short(10.0, 2.0)
+    veh = base.vehicle.model_copy(update={
+        "X_u": -30.0, "X_uu": -60.0,
+        "initial_state": base.vehicle.initial_state.model_copy(update={"y": 9.0})})
+    out = tmp_path_factory.mktemp("rep-other")
+    reproduce(out, seeds=1, scenario=base.model_copy(update={"vehicle": veh}), controllers=("pefc", "aofc"))
+    return out
+
+
+def test_report_numbers_follow_the_scenario(study, other_vehicle):
+    out, _ = study
+    md_paper = (out / "report.md").read_text()
+    md = (other_vehicle / "report.md").read_text()
+    facts = json.loads((other_vehicle / "metrics.json").read_text())["scenario_facts"]
+    # the paper scenario's cruise drag (65.5 + 120.9 N at 1 m/s) and its thrust through G ...
+    assert "needs 186 N of surge force" in md_paper and "at least 264 N" in md_paper
+    # ... are gone with another damping: 30 + 60 = 90 N, i.e. 90 / cos 45 deg = 127 N summed
+    assert facts["surge_drag_N"] == pytest.approx(90.0)
+    assert facts["cruise_thrust_N"] == pytest.approx(90.0 / np.sqrt(0.5), rel=1e-9)
+    assert "needs 90 N of surge force" in md and "at least 127 N of summed thrust" in md
+    assert "186 N" not in md and "263 N" not in md and "264 N" not in md
+    assert "(0.00, 9.00, 0.00, 0.00, 0.00, 0.00)" in md and "over 10 s" in md
+
+
+def test_report_html_is_self_contained_with_the_figures(study):
+    out, _ = study
+    page = (out / "report.html").read_text()
+    assert page.startswith("<!DOCTYPE html>")
+    assert "<script" not in page and "<link" not in page and "@import" not in page
+    assert not re.search(r'src="(?!data:)', page)  # every src is embedded data
+    imgs = re.findall(r'<img src="data:image/png;base64,([^"]+)"', page)
+    assert [base64.b64decode(x) for x in imgs] == [(out / n).read_bytes() for n, _ in FIGURES]
+    for heading in ("Table 2", "The paper&#x27;s claims", "What the repaired PEFC&#x27;s mechanisms do",
+                    "How we read the paper"):
+        assert f">{heading}</h2>" in page
+    # the claims with their verdicts, as cells
+    assert page.count('<td class="yes">yes</td>') + page.count('<td class="no">no</td>') == 5
+
+
+def _chromium():
+    import os
+    import shutil
+
+    exe = os.environ.get("MARINE_FTC_CHROMIUM") or shutil.which("chromium") or shutil.which("chromium-browser")
+    if not exe:
+        pytest.skip("chromium not installed: apt-get install -y chromium (or set MARINE_FTC_CHROMIUM)")
+    return exe
+
+
+def _browse(exe, tmp_path, url, *args):
+    import subprocess
+    import tempfile
+
+    profile = tempfile.mkdtemp(dir=tmp_path, prefix="chromium-profile-")
+    cmd = [exe, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+           "--disable-background-networking", "--disable-component-update", "--disable-sync",
+           f"--user-data-dir={profile}", *args, url]
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=120, check=True).stdout
+
+
+#: appended to a copy of the page: on load, mark each <img> loaded (decoded, non-zero width) or not
+_PROBE = ('<script>window.addEventListener("load",function(){var r=[];'
+          'document.querySelectorAll("img").forEach(function(i){var ok=i.complete&&i.naturalWidth>0;'
+          'r.push(ok?"1":"0")});document.body.setAttribute("data-probe","["+r.join("")+"]")});</script>')
+
+
+def _probe(exe, tmp_path, page: str, name: str) -> str:
+    path = tmp_path / name
+    path.write_text(page.replace("</body>", _PROBE + "</body>"), encoding="utf-8")
+    dom = _browse(exe, tmp_path, path.as_uri(), "--virtual-time-budget=5000", "--dump-dom")
+    m = re.search(r'data-probe="\[([01]*)\]"', dom)
+    assert m, "the probe did not run"
+    return m.group(1)
+
+
+def test_report_html_renders_in_a_real_browser(study, tmp_path):
+    """Headless Chromium: the screenshot is not blank and every figure decoded."""
+    from matplotlib.image import imread
+
+    from marine_ftc.report.html import Figure, Section, render_html
+
+    exe = _chromium()
+    out, _ = study
+    shot = tmp_path / "report.png"
+    _browse(exe, tmp_path, (out / "report.html").as_uri(), f"--screenshot={shot}", "--window-size=1200,3000")
+    img = imread(shot)[..., :3]
+    assert img.shape[:2] == (3000, 1200)
+    assert (img.min(axis=-1) < 0.9).mean() > 0.05  # text, tables, figures: not a white page
+    assert len(np.unique((img * 255).astype(np.uint8).reshape(-1, 3), axis=0)) > 500
+    # every figure loaded in the browser ...
+    assert _probe(exe, tmp_path, (out / "report.html").read_text(), "probe.html") == "1" * len(FIGURES)
+    # ... and the probe does see a figure that does not decode (a PNG signature and nothing else)
+    broken = render_html("t", [Section("s", [Figure((out / FIGURES[0][0]).read_bytes()),
+                                             Figure(b"\x89PNG\r\n\x1a\n")])])
+    assert _probe(exe, tmp_path, broken, "broken.html") == "10"

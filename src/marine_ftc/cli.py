@@ -201,7 +201,7 @@ def reproduce(
         except MarineFTCError as exc:
             fail(exc)
     typer.echo((out / "table2.md").read_text())
-    typer.echo(f"wrote {out}/metrics.json, table2.md, report.md and fig05-fig12 "
+    typer.echo(f"wrote {out}/metrics.json, table2.md, report.md, report.html and fig05-fig12 "
                f"in {result['wall_time_s']:.1f} s")
 
 

@@ -4,7 +4,11 @@
 - :mod:`~marine_ftc.report.figures`: Figs 5-12 of the study, one function each, and the
   one-run summary figure;
 - :mod:`~marine_ftc.report.paper`: the paper's Table 2, its claims and thresholds,
-  ``table2.md`` and ``report.md``.
+  ``table2.md``, ``report.md`` and the sections of ``report.html``;
+- :mod:`~marine_ftc.report.readings`: the report's numbers that are not registry metrics (the
+  zeta x command reading, what PEFC's mechanisms do, the scenario's cruise force);
+- :mod:`~marine_ftc.report.html`: one self-contained HTML page from sections (also for other
+  tools' reports).
 
 The study itself (runs, seeds, lower bound, files) is :mod:`marine_ftc.reproduce`.
 """
