@@ -222,6 +222,9 @@ def test_benchmark_end_to_end_numbers_are_the_rows_and_rerun_resumes(tmp_path):
     assert card["suite_version"] == SUITE_VERSION and card["duration_override"] == 8.0
     assert list(card["controllers"]) == ["pefc", "aofc", "baseline"]
     assert "Not the suite" in md and "| baseline |" in md
+    page = (out / "report.html").read_text()  # self-contained: the card's tables, one figure
+    assert page.count("<img") == 1 and "data:image/png;base64," in page and "<script" not in page
+    assert "baseline" in page and card["digest"] in page
     assert res.computed == {"paper": 3, "paper-slow-contact": 3, RANDOM_FAULTS: 12}
     rf = pd.read_parquet(out / RANDOM_FAULTS / "runs.parquet")
     bounds = pd.read_parquet(out / RANDOM_FAULTS / "bounds.parquet")

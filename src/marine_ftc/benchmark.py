@@ -48,6 +48,7 @@ from marine_ftc.controllers import controller_names
 from marine_ftc.errors import ConfigError
 from marine_ftc.formatting import fmt_number
 from marine_ftc.lower_bound import lower_bound
+from marine_ftc.report.html import Figure, Section, write_html
 from marine_ftc.scenario import builtin_scenario
 
 #: the suite's version: bump it with any change of what follows (parts, draws, thresholds)
@@ -253,6 +254,7 @@ def run_benchmark(controllers: list[str], out: str | Path = "out/benchmark", *,
     (out / "scorecard.json").write_text(json.dumps(card, indent=2, allow_nan=False,
                                                    default=_json_default))
     (out / "scorecard.md").write_text(scorecard_markdown(card))
+    write_scorecard_html(out / "report.html", card)
     outcome.scorecard = card
     return outcome
 
@@ -508,3 +510,52 @@ class _SuiteBar:
     def advance(self, n: int) -> None:
         if self.progress:
             self.progress.advance(self.task, n)
+
+
+# ----------------------------------------------------------------------------- report.html
+
+def survival_figure(card: dict) -> bytes:
+    """PNG: survival of each controller per random-fault class, with its 95 % interval."""
+    import io
+
+    from matplotlib.figure import Figure as MplFigure
+
+    keys = list(card["controllers"])
+    classes = sorted({c for k in keys for c in card["controllers"][k][RANDOM_FAULTS]["survival_by_class"]})
+    fig = MplFigure(figsize=(7.0, 3.2), dpi=90)
+    ax = fig.add_subplot()
+    width = 0.8 / max(len(keys), 1)
+    for j, key in enumerate(keys):
+        by = card["controllers"][key][RANDOM_FAULTS]["survival_by_class"]
+        xs, ys, lo, hi = [], [], [], []
+        for i, c in enumerate(classes):
+            s = by.get(c)
+            if not s or not s["runs"]:
+                continue
+            xs.append(i + (j - (len(keys) - 1) / 2) * width)
+            ys.append(100 * s["rate"])
+            lo.append(100 * (s["rate"] - s["ci95"][0]))
+            hi.append(100 * (s["ci95"][1] - s["rate"]))
+        ax.bar(xs, ys, width=width, yerr=[lo, hi], capsize=3, label=key)
+    ax.set_xticks(range(len(classes)), classes)
+    ax.set_ylabel("survival (%)")
+    ax.set_ylim(0, 105)
+    ax.set_title(f"random faults: survival per class ({card['draws']} draws, 95 % intervals)")
+    ax.legend(fontsize=8, loc="lower left")
+    fig.subplots_adjust(left=0.1, right=0.98, bottom=0.12, top=0.88)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png")
+    return buf.getvalue()
+
+
+def write_scorecard_html(path: Path, card: dict) -> None:
+    """``report.html``: the scorecard's sections as one self-contained page, with the survival
+    figure; every number is the card's (``scorecard.json``)."""
+    text = scorecard_markdown(card)
+    intro, *chunks = text.split("\n## ")
+    sections = [Section(chunk.split("\n", 1)[0].strip(), [chunk.split("\n", 1)[1] if "\n" in chunk else ""])
+                for chunk in chunks]
+    sections.insert(0, Section("Survival per class", [Figure(survival_figure(card),
+                                                             caption="from scorecard.json")]))
+    title = intro.splitlines()[0].lstrip("# ").strip() or "marine-ftc benchmark"
+    write_html(path, title, sections, intro="\n".join(intro.splitlines()[1:]).strip())
