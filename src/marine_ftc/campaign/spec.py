@@ -459,7 +459,12 @@ def resolve_base(base, root: Path | None = None) -> dict:
             for ln in exc.lines
         ]
         raise ConfigError.from_lines(lines) from None
-    return sc.model_dump(mode="json")
+    data = sc.model_dump(mode="json")
+    if not data["controller"].get("params"):
+        # an empty [controller.params] (outside controllers' gains) is left out, as in the
+        # exported TOML: the base, and so every campaign's identity, is what it was before
+        data["controller"].pop("params", None)
+    return data
 
 
 def check_controllers(camp: Campaign) -> None:
