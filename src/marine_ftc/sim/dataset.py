@@ -1,15 +1,31 @@
 """A run's logs as an :class:`xarray.Dataset`: every signal with units and a long name, the
-scenario (TOML) and the run's settings in the attributes."""
+scenario (TOML) and the run's settings in the attributes; and the dataset written to netCDF.
+
+Both avoid xarray's duck-array machinery where the data is known to be plain NumPy: building a
+variable from a ``(dims, array)`` tuple asks xarray whether the array is a dask array, which
+imports ``dask.array`` (~0.35 s, with scipy's FFT) when dask is installed, building a default
+index asks the same of ``dask`` (~0.1 s), and ``Dataset.to_netcdf`` does it again for every
+variable it encodes.  The arrays here are float64 or int64 NumPy arrays, so the variables and
+the two indexes are built directly (``fastpath``, :class:`~xarray.indexes.PandasIndex`) and written with
+netCDF4 as xarray's netcdf4 engine would write them (same variables, dimensions, attributes and
+``_FillValue``); any other dataset goes through ``Dataset.to_netcdf``."""
 
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 import xarray as xr
+from xarray.indexes import PandasIndex
 
 from marine_ftc.config.references import REF_NAMES
 from marine_ftc.sim.inputs import SimulationInputs
 from marine_ftc.sim.kernels import RunLogs
 from marine_ftc.vehicle import STATE_NAMES, STATE_UNITS, wrap_angle_array
+
+
+def _variable(dims, data: np.ndarray, attrs: dict | None = None) -> xr.Variable:
+    """A variable over a NumPy array, without xarray's duck-array checks (see the module doc)."""
+    return xr.Variable(dims, data, attrs, fastpath=True)
 
 
 def build_dataset(inp: SimulationInputs, logs: RunLogs, done: int):
@@ -48,8 +64,63 @@ def build_dataset(inp: SimulationInputs, logs: RunLogs, done: int):
                                    {"units": "N m" if ax == "r" else "N", "long_name": f"tau_w{ax}"})
     for q, nm in enumerate(inp.controller.diagnostic_names):
         dv[f"diag_{nm}"] = ("time", logs.diag[:done, q], {"long_name": f"controller diagnostic {nm}"})
-    ds = xr.Dataset(dv, coords={"time": ("time", t, {"units": "s"}), "thruster": thr})
+    variables = {nm: _variable(*spec) for nm, spec in dv.items()}
+    coords = xr.Coordinates(
+        {"time": _variable("time", t, {"units": "s"}), "thruster": _variable("thruster", thr)},
+        indexes={"time": PandasIndex(pd.Index(t), "time"),
+                 "thruster": PandasIndex(pd.Index(thr), "thruster")})
+    ds = xr.Dataset(variables, coords=coords)
     ds.attrs.update(inp.meta)
     ds.attrs.update(dt=inp.dt, sample_time=ts, controller=inp.controller.name,
                     theta_max=inp.theta_max.tolist(), transient=inp.transient)
     return ds
+
+
+def _plain_attr(value) -> bool:
+    if isinstance(value, bool):
+        return False
+    if isinstance(value, str | int | float | np.integer | np.floating):
+        return True
+    if isinstance(value, list | tuple | np.ndarray):
+        arr = np.asarray(value)
+        return arr.ndim == 1 and arr.size > 0 and arr.dtype.kind in "if"
+    return False
+
+
+def _writable_directly(ds) -> bool:
+    """The dataset holds only what :func:`write_netcdf` writes as xarray would: float64/int64
+    NumPy variables with no encoding, every coordinate a dimension coordinate, plain attributes."""
+    if ds.encoding or set(ds.coords) != set(ds.dims):
+        return False
+    for var in ds.variables.values():
+        if var.encoding or var.chunks is not None or var.dtype not in (np.float64, np.int64):
+            return False
+        if not all(_plain_attr(v) and not k.startswith("_") for k, v in var.attrs.items()):
+            return False
+    return all(_plain_attr(v) and not k.startswith("_") for k, v in ds.attrs.items())
+
+
+def write_netcdf(ds, path) -> None:
+    """Write ``ds`` to a netCDF4 file that :func:`xarray.open_dataset` reads back identical.
+
+    A dataset of this module (see the module doc) is written with netCDF4 directly: variables in
+    ``ds.variables`` order, contiguous, float variables with a NaN ``_FillValue`` (xarray's
+    default), attributes as given.  Anything else goes through ``Dataset.to_netcdf``."""
+    if not _writable_directly(ds):
+        ds.to_netcdf(path, engine="netcdf4")
+        return
+    import netCDF4  # lazy: only the writer needs it
+
+    with netCDF4.Dataset(path, "w", format="NETCDF4") as nc:
+        for dim, size in ds.sizes.items():
+            nc.createDimension(dim, size)
+        for name, var in ds.variables.items():
+            values = np.asarray(var.values)
+            fill = np.nan if values.dtype.kind == "f" else None
+            out = nc.createVariable(name, values.dtype, var.dims, fill_value=fill)
+            out.set_auto_maskandscale(False)
+            for k, v in var.attrs.items():
+                out.setncattr(k, v)
+            out[...] = values
+        for k, v in ds.attrs.items():
+            nc.setncattr(k, v)

@@ -14,7 +14,7 @@ from marine_ftc.controllers.base import CompiledController, Controller, check_co
 from marine_ftc.controllers.dispatch import KINDS
 from marine_ftc.errors import DivergenceError
 from marine_ftc.metrics import compute_metrics
-from marine_ftc.sim.dataset import build_dataset
+from marine_ftc.sim.dataset import build_dataset, write_netcdf
 from marine_ftc.sim.inputs import SimulationInputs, compile_scenario
 from marine_ftc.sim.kernels import (
     DIV_COMMAND,
@@ -55,7 +55,7 @@ class SimulationResult:
         return self._metrics
 
     def to_netcdf(self, path) -> None:
-        self.dataset.to_netcdf(path, engine="netcdf4")
+        write_netcdf(self.dataset, path)
 
 
 def signal_name(code: int, diag_names) -> str:
