@@ -318,3 +318,64 @@ def test_scenario_export_round_trip_keeps_floats_exact():
     again = validate_scenario(tomllib.loads(to_toml(sc)))
     assert again == sc
     assert again.disturbance.phase[1] == math.pi / 2
+
+
+def _netcdf_layout(path):
+    """Dimensions, variables (dtype, dims, storage, attributes, raw bytes) and global
+    attributes of a netCDF file, as netCDF4 reads them."""
+    import netCDF4
+
+    with netCDF4.Dataset(path) as nc:
+        out = [nc.data_model, [(k, len(d)) for k, d in nc.dimensions.items()]]
+        out.append([(k, repr(nc.getncattr(k))) for k in nc.ncattrs()])
+        for name, v in nc.variables.items():
+            v.set_auto_maskandscale(False)
+            out.append((name, v.dtype, v.dimensions, v.chunking(), v.filters(),
+                        [(k, repr(v.getncattr(k))) for k in v.ncattrs()], np.asarray(v[:]).tobytes()))
+    return out
+
+
+def test_netcdf_is_written_as_xarrays_netcdf4_engine_writes_it(tmp_path):
+    """run.nc is written without xarray's encoding pipeline: the file is the one xarray writes."""
+    res = simulate(make_scenario(duration=3.0, dt=0.01, sample_time=0.1), nan_after(1.0))
+    res.to_netcdf(tmp_path / "ours.nc")
+    res.dataset.to_netcdf(tmp_path / "xarray.nc", engine="netcdf4")
+    assert _netcdf_layout(tmp_path / "ours.nc") == _netcdf_layout(tmp_path / "xarray.nc")
+
+
+def test_netcdf_of_another_dataset_goes_through_xarray(tmp_path):
+    from marine_ftc.sim.dataset import write_netcdf
+
+    ds = xr.Dataset({"flag": ("t", np.array([True, False])), "name": ("t", np.array(["a", "b"]))},
+                    coords={"t": [0.0, 1.0]}, attrs={"ok": 1})
+    write_netcdf(ds, tmp_path / "other.nc")
+    with xr.open_dataset(tmp_path / "other.nc", engine="netcdf4") as back:
+        xr.testing.assert_identical(back.load(), ds)
+
+
+def test_summary_figure_shows_path_errors_and_thrust():
+    from marine_ftc.report.figures import summary_figure_object
+
+    res = simulate(busy_scenario(duration=2.0))
+    fig = summary_figure_object(res.dataset, title="busy / baseline")
+    axes = fig.axes
+    assert [ax.get_title() for ax in axes] == ["path", "pose errors (Eq. 2)", "thrust command (N)",
+                                                "applied thrust U (N)"]
+    n = res.dataset.sizes["thruster"]
+    assert [len(ax.get_lines()) for ax in axes] == [2, 3, n, n]
+    assert [t.get_text() for t in axes[0].get_legend().get_texts()] == ["reference", "vehicle"]
+    assert [t.get_text() for t in axes[2].get_legend().get_texts()] == [f"T{i + 1}" for i in range(n)]
+    np.testing.assert_array_equal(axes[0].get_lines()[1].get_xdata(), res.dataset["x"].values)
+    np.testing.assert_array_equal(axes[3].get_lines()[0].get_ydata(),
+                                  res.dataset["thrust_applied"].values[:, 0])
+    assert fig.get_suptitle() == "busy / baseline"
+
+
+def test_summary_figure_of_a_diverged_run_says_so(tmp_path):
+    from marine_ftc.report.figures import summary_figure, summary_figure_object
+
+    res = simulate(make_scenario(duration=3.0, dt=0.01, sample_time=0.1), nan_after(1.0))
+    fig = summary_figure_object(res.dataset, title="t")
+    assert fig.get_suptitle().startswith("t -- DIVERGED at t = ") and "(command)" in fig.get_suptitle()
+    summary_figure(res.dataset, tmp_path / "s.png", title="t")
+    assert (tmp_path / "s.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

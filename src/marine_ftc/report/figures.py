@@ -266,29 +266,38 @@ def decimate(ds, max_points: int = 4000):
     return ds.isel(time=slice(None, None, k)) if k > 1 else ds
 
 
-def summary_figure(ds, path, title: str = "") -> None:
-    """Path vs reference, pose errors, commanded and applied thrust of one run."""
-    plt = _pyplot()
+def summary_figure_object(ds, title: str = "") -> Figure:
+    """The figure of :func:`summary_figure`, not saved: path vs reference, pose errors,
+    commanded and applied thrust of one run (at most 4000 points a line, :func:`decimate`).
+
+    Drawn on a bare :class:`~matplotlib.figure.Figure` with fixed margins: no pyplot, no
+    figure manager, and no constrained layout (which measures every tick label before the
+    figure is drawn and doubled the time ``marine-ftc run`` spent on its figure)."""
+    from matplotlib.figure import Figure
+
     ds = decimate(ds)
-    fig, axes = plt.subplots(2, 2, figsize=(12, 8), constrained_layout=True)
+    fig = Figure(figsize=(12, 8))
+    fig.subplots_adjust(left=0.065, right=0.985, bottom=0.065, top=0.925, wspace=0.19, hspace=0.24)
+    axes = fig.subplots(2, 2)
     ax = axes[0, 0]
-    ax.plot(ds["x_d"], ds["y_d"], "k--", lw=1, label="reference")
-    ax.plot(ds["x"], ds["y"], lw=1.2, label="vehicle")
+    ax.plot(ds["x_d"].values, ds["y_d"].values, "k--", lw=1, label="reference")
+    ax.plot(ds["x"].values, ds["y"].values, lw=1.2, label="vehicle")
     ax.set(xlabel="x (m)", ylabel="y (m)", title="path")
     ax.axis("equal")
     ax.legend()
     ax = axes[0, 1]
     t = ds["time"].values
-    ax.plot(t, ds["e1"], label="e1 = x - x_d (m)")
-    ax.plot(t, ds["e2"], label="e2 = y - y_d (m)")
-    ax.plot(t, ds["e3"], label="e3 = psi - psi_d (rad)")
+    ax.plot(t, ds["e1"].values, label="e1 = x - x_d (m)")
+    ax.plot(t, ds["e2"].values, label="e2 = y - y_d (m)")
+    ax.plot(t, ds["e3"].values, label="e3 = psi - psi_d (rad)")
     ax.set(xlabel="t (s)", title="pose errors (Eq. 2)")
     ax.legend()
     for k, (var, lab) in enumerate((("command", "thrust command (N)"),
                                     ("thrust_applied", "applied thrust U (N)"))):
         ax = axes[1, k]
+        values = ds[var].values
         for i, thr in enumerate(ds["thruster"].values):
-            ax.plot(t, ds[var].values[:, i], lw=0.8, label=f"T{thr}")
+            ax.plot(t, values[:, i], lw=0.8, label=f"T{thr}")
         ax.set(xlabel="t (s)", ylabel=lab, title=lab)
         ax.legend(ncol=3, fontsize=8)
     if int(ds.attrs.get("diverged", 0)):
@@ -296,5 +305,13 @@ def summary_figure(ds, path, title: str = "") -> None:
                      f"({ds.attrs['divergence_signal']})", color="red")
     else:
         fig.suptitle(title)
+    return fig
+
+
+def summary_figure(ds, path, title: str = "") -> None:
+    """Path vs reference, pose errors, commanded and applied thrust of one run, as a PNG."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    fig = summary_figure_object(ds, title)
+    FigureCanvasAgg(fig)  # attaches itself to the figure: savefig renders with Agg
     fig.savefig(path, dpi=90)
-    plt.close(fig)
