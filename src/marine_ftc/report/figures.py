@@ -30,6 +30,9 @@ FIGURES = (
     ("fig11_intervals.png", "time between thruster updates"),
     ("fig12_velocities.png", "velocities"),
 )
+#: where Figures 6-12 put their legends: a fixed corner, not matplotlib's "best", which tests
+#: every point of every line of the axes (20000 samples a run) and took ~1.5 s of the study
+LEGEND_LOC = "upper right"
 #: line style of each controller in the comparison figures
 STYLES = {"pefc": dict(color="C0"), "pfc": dict(color="C2", ls="--"),
           "aofc": dict(color="C3"), "baseline": dict(color="C4", ls="-."),
@@ -109,7 +112,7 @@ def fig06_trajectory(datasets: dict, bound) -> Figure:
     for c, ds in datasets.items():
         ax.plot(ds["x"], ds["y"], lw=1, label=c.upper(), **STYLES.get(c, {}))
     ax.set(xlabel="x (m)", ylabel="y (m)", title="Fig. 6 -- trajectory tracking")
-    ax.legend()
+    ax.legend(loc=LEGEND_LOC)
     return fig
 
 
@@ -123,7 +126,7 @@ def fig07_errors(datasets: dict, bound) -> Figure:
             axes[k].plot(ds["time"], ds[var], lw=0.8, label=c.upper(), **STYLES.get(c, {}))
         axes[k].set_ylabel(lab)
         _mark_onsets(axes[k], [all_onsets])
-    axes[0].legend(ncol=4)
+    axes[0].legend(loc=LEGEND_LOC, ncol=4)
     axes[-1].set_xlabel("t (s)")
     fig.suptitle("Fig. 7 -- pose errors (Eq. 2); dotted: fault onsets")
     return fig
@@ -148,7 +151,7 @@ def fig08_adaptive(datasets: dict, bound) -> Figure:
               "observer D_hat (Eq. 23), m/s^2", "observer H_hat (Eq. 24)")
     for ax, ttl in zip(axes.ravel(), titles, strict=True):
         ax.set_title(ttl, fontsize=9)
-        ax.legend(fontsize=7)
+        ax.legend(loc=LEGEND_LOC, fontsize=7)
         _mark_onsets(ax, [all_onsets])
     for ax in axes[-1]:
         ax.set_xlabel("t (s)")
@@ -169,7 +172,7 @@ def fig09_thrust(datasets: dict, bound) -> Figure:
                         **STYLES.get(c, {}))
         ax.set_ylabel(f"T{i + 1} (N)")
         _mark_onsets(ax, [onsets[i]])
-    np.atleast_1d(axes)[0].legend(ncol=2, fontsize=8)
+    np.atleast_1d(axes)[0].legend(loc=LEGEND_LOC, ncol=2, fontsize=8)
     np.atleast_1d(axes)[-1].set_xlabel("t (s)")
     fig.suptitle("Fig. 9 -- thruster commands, PEFC vs AOFC")
     return fig
@@ -193,7 +196,7 @@ def fig10_event_thrust(datasets: dict, bound) -> Figure:
             ax.plot(t[ev], pe["command"].values[ev, i], "|", ms=4, color="k", alpha=0.4,
                     label="events")
         ax.set_ylabel(f"T{i + 1} (N)")
-    np.atleast_1d(axes)[0].legend(ncol=3, fontsize=8)
+    np.atleast_1d(axes)[0].legend(loc=LEGEND_LOC, ncol=3, fontsize=8)
     np.atleast_1d(axes)[-1].set_xlabel("t (s)")
     fig.suptitle("Fig. 10 -- event-triggered thrust (Eqs. 47-48)")
     return fig
@@ -230,7 +233,7 @@ def fig12_velocities(datasets: dict, bound) -> Figure:
         for c, ds in datasets.items():
             axes[k].plot(ds["time"], ds[var], lw=0.7, label=c.upper(), **STYLES.get(c, {}))
         axes[k].set_ylabel(lab)
-    axes[0].legend(ncol=5, fontsize=8)
+    axes[0].legend(loc=LEGEND_LOC, ncol=5, fontsize=8)
     axes[-1].set_xlabel("t (s)")
     fig.suptitle("Fig. 12 -- body velocities")
     return fig
