@@ -147,8 +147,6 @@ def _run_with_progress(sc, controller, variant):
     """Compile and run; a progress bar shows for runs expected to last more than ~2 s."""
     import threading
 
-    from rich.progress import Progress
-
     from marine_ftc.simulate import compile_scenario, run_inputs
 
     inp = compile_scenario(sc, controller=controller, variant=variant)
@@ -164,6 +162,8 @@ def _run_with_progress(sc, controller, variant):
     th.start()
     th.join(2.0)  # numba compilation (first run) or a long scenario
     if th.is_alive():
+        from rich.progress import Progress  # only when a bar shows (~30 ms to import)
+
         with Progress(transient=True) as prog:
             task = prog.add_task(f"simulating {sc.name} ({sc.simulation.duration:g} s)", total=None)
             while th.is_alive():
