@@ -5,13 +5,12 @@ results are still written), 1 any other error of the tool."""
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
-from marine_ftc.cli_common import fail
+from marine_ftc.cli_common import exit_now, fail
 from marine_ftc.errors import ConfigError, MarineFTCError
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
@@ -208,9 +207,13 @@ def reproduce(
 def main() -> None:
     try:
         app()
+        code = 0
+    except SystemExit as exc:
+        code = exc.code
     except KeyboardInterrupt:
         typer.echo("interrupted", err=True)
-        sys.exit(130)
+        code = 130
+    exit_now(code)
 
 
 if __name__ == "__main__":

@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+import atexit
+import os
+import sys
+import threading
+
 import typer
 
 from marine_ftc.errors import MarineFTCError
@@ -12,3 +17,27 @@ def fail(exc: MarineFTCError) -> None:
     for line in exc.lines:
         typer.echo(f"error: {line}", err=True)
     raise typer.Exit(exc.exit_code)
+
+
+def exit_now(code) -> None:
+    """End the process with ``code`` (a ``SystemExit`` code) without the interpreter's
+    finalization.
+
+    Tearing down the modules a command loads (numba and llvmlite, xarray, matplotlib) took
+    ~0.35 s of every ``marine-ftc run``, after its work was done and its files closed.  What a
+    normal exit does that matters still happens: the ``atexit`` handlers run (logging,
+    multiprocessing) and stdout/stderr are flushed.  While any non-daemon thread is alive the
+    exit is the normal one, which waits for it."""
+    if isinstance(code, str):  # as Python does: the message on stderr, status 1
+        print(code, file=sys.stderr)
+        code = 1
+    code = 0 if code is None else int(code)
+    if any(t.is_alive() and not t.daemon for t in threading.enumerate() if t is not threading.main_thread()):
+        sys.exit(code)
+    atexit._run_exitfuncs()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a closed pipe: nothing more can be said
+            code = code or 1
+    os._exit(code)
