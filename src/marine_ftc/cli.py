@@ -5,13 +5,12 @@ results are still written), 1 any other error of the tool."""
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
-from marine_ftc.cli_common import fail
+from marine_ftc.cli_common import exit_now, fail
 from marine_ftc.errors import ConfigError, MarineFTCError
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
@@ -168,8 +167,6 @@ def _run_with_progress(sc, controller, variant):
     """Compile and run; a progress bar shows for runs expected to last more than ~2 s."""
     import threading
 
-    from rich.progress import Progress
-
     from marine_ftc.simulate import compile_scenario, run_inputs
 
     inp = compile_scenario(sc, controller=controller, variant=variant)
@@ -185,6 +182,8 @@ def _run_with_progress(sc, controller, variant):
     th.start()
     th.join(2.0)  # numba compilation (first run) or a long scenario
     if th.is_alive():
+        from rich.progress import Progress  # only when a bar shows (~30 ms to import)
+
         with Progress(transient=True) as prog:
             task = prog.add_task(f"simulating {sc.name} ({sc.simulation.duration:g} s)", total=None)
             while th.is_alive():
@@ -228,9 +227,13 @@ def reproduce(
 def main() -> None:
     try:
         app()
+        code = 0
+    except SystemExit as exc:
+        code = exc.code
     except KeyboardInterrupt:
         typer.echo("interrupted", err=True)
-        sys.exit(130)
+        code = 130
+    exit_now(code)
 
 
 if __name__ == "__main__":

@@ -30,6 +30,9 @@ FIGURES = (
     ("fig11_intervals.png", "time between thruster updates"),
     ("fig12_velocities.png", "velocities"),
 )
+#: where Figures 6-12 put their legends: a fixed corner, not matplotlib's "best", which tests
+#: every point of every line of the axes (20000 samples a run) and took ~1.5 s of the study
+LEGEND_LOC = "upper right"
 #: line style of each controller in the comparison figures
 STYLES = {"pefc": dict(color="C0"), "pfc": dict(color="C2", ls="--"),
           "aofc": dict(color="C3"), "baseline": dict(color="C4", ls="-."),
@@ -109,7 +112,7 @@ def fig06_trajectory(datasets: dict, bound) -> Figure:
     for c, ds in datasets.items():
         ax.plot(ds["x"], ds["y"], lw=1, label=c.upper(), **STYLES.get(c, {}))
     ax.set(xlabel="x (m)", ylabel="y (m)", title="Fig. 6 -- trajectory tracking")
-    ax.legend()
+    ax.legend(loc=LEGEND_LOC)
     return fig
 
 
@@ -123,7 +126,7 @@ def fig07_errors(datasets: dict, bound) -> Figure:
             axes[k].plot(ds["time"], ds[var], lw=0.8, label=c.upper(), **STYLES.get(c, {}))
         axes[k].set_ylabel(lab)
         _mark_onsets(axes[k], [all_onsets])
-    axes[0].legend(ncol=4)
+    axes[0].legend(loc=LEGEND_LOC, ncol=4)
     axes[-1].set_xlabel("t (s)")
     fig.suptitle("Fig. 7 -- pose errors (Eq. 2); dotted: fault onsets")
     return fig
@@ -148,7 +151,7 @@ def fig08_adaptive(datasets: dict, bound) -> Figure:
               "observer D_hat (Eq. 23), m/s^2", "observer H_hat (Eq. 24)")
     for ax, ttl in zip(axes.ravel(), titles, strict=True):
         ax.set_title(ttl, fontsize=9)
-        ax.legend(fontsize=7)
+        ax.legend(loc=LEGEND_LOC, fontsize=7)
         _mark_onsets(ax, [all_onsets])
     for ax in axes[-1]:
         ax.set_xlabel("t (s)")
@@ -169,7 +172,7 @@ def fig09_thrust(datasets: dict, bound) -> Figure:
                         **STYLES.get(c, {}))
         ax.set_ylabel(f"T{i + 1} (N)")
         _mark_onsets(ax, [onsets[i]])
-    np.atleast_1d(axes)[0].legend(ncol=2, fontsize=8)
+    np.atleast_1d(axes)[0].legend(loc=LEGEND_LOC, ncol=2, fontsize=8)
     np.atleast_1d(axes)[-1].set_xlabel("t (s)")
     fig.suptitle("Fig. 9 -- thruster commands, PEFC vs AOFC")
     return fig
@@ -193,7 +196,7 @@ def fig10_event_thrust(datasets: dict, bound) -> Figure:
             ax.plot(t[ev], pe["command"].values[ev, i], "|", ms=4, color="k", alpha=0.4,
                     label="events")
         ax.set_ylabel(f"T{i + 1} (N)")
-    np.atleast_1d(axes)[0].legend(ncol=3, fontsize=8)
+    np.atleast_1d(axes)[0].legend(loc=LEGEND_LOC, ncol=3, fontsize=8)
     np.atleast_1d(axes)[-1].set_xlabel("t (s)")
     fig.suptitle("Fig. 10 -- event-triggered thrust (Eqs. 47-48)")
     return fig
@@ -230,7 +233,7 @@ def fig12_velocities(datasets: dict, bound) -> Figure:
         for c, ds in datasets.items():
             axes[k].plot(ds["time"], ds[var], lw=0.7, label=c.upper(), **STYLES.get(c, {}))
         axes[k].set_ylabel(lab)
-    axes[0].legend(ncol=5, fontsize=8)
+    axes[0].legend(loc=LEGEND_LOC, ncol=5, fontsize=8)
     axes[-1].set_xlabel("t (s)")
     fig.suptitle("Fig. 12 -- body velocities")
     return fig
@@ -266,29 +269,38 @@ def decimate(ds, max_points: int = 4000):
     return ds.isel(time=slice(None, None, k)) if k > 1 else ds
 
 
-def summary_figure(ds, path, title: str = "") -> None:
-    """Path vs reference, pose errors, commanded and applied thrust of one run."""
-    plt = _pyplot()
+def summary_figure_object(ds, title: str = "") -> Figure:
+    """The figure of :func:`summary_figure`, not saved: path vs reference, pose errors,
+    commanded and applied thrust of one run (at most 4000 points a line, :func:`decimate`).
+
+    Drawn on a bare :class:`~matplotlib.figure.Figure` with fixed margins: no pyplot, no
+    figure manager, and no constrained layout (which measures every tick label before the
+    figure is drawn and doubled the time ``marine-ftc run`` spent on its figure)."""
+    from matplotlib.figure import Figure
+
     ds = decimate(ds)
-    fig, axes = plt.subplots(2, 2, figsize=(12, 8), constrained_layout=True)
+    fig = Figure(figsize=(12, 8))
+    fig.subplots_adjust(left=0.065, right=0.985, bottom=0.065, top=0.925, wspace=0.19, hspace=0.24)
+    axes = fig.subplots(2, 2)
     ax = axes[0, 0]
-    ax.plot(ds["x_d"], ds["y_d"], "k--", lw=1, label="reference")
-    ax.plot(ds["x"], ds["y"], lw=1.2, label="vehicle")
+    ax.plot(ds["x_d"].values, ds["y_d"].values, "k--", lw=1, label="reference")
+    ax.plot(ds["x"].values, ds["y"].values, lw=1.2, label="vehicle")
     ax.set(xlabel="x (m)", ylabel="y (m)", title="path")
     ax.axis("equal")
     ax.legend()
     ax = axes[0, 1]
     t = ds["time"].values
-    ax.plot(t, ds["e1"], label="e1 = x - x_d (m)")
-    ax.plot(t, ds["e2"], label="e2 = y - y_d (m)")
-    ax.plot(t, ds["e3"], label="e3 = psi - psi_d (rad)")
+    ax.plot(t, ds["e1"].values, label="e1 = x - x_d (m)")
+    ax.plot(t, ds["e2"].values, label="e2 = y - y_d (m)")
+    ax.plot(t, ds["e3"].values, label="e3 = psi - psi_d (rad)")
     ax.set(xlabel="t (s)", title="pose errors (Eq. 2)")
     ax.legend()
     for k, (var, lab) in enumerate((("command", "thrust command (N)"),
                                     ("thrust_applied", "applied thrust U (N)"))):
         ax = axes[1, k]
+        values = ds[var].values
         for i, thr in enumerate(ds["thruster"].values):
-            ax.plot(t, ds[var].values[:, i], lw=0.8, label=f"T{thr}")
+            ax.plot(t, values[:, i], lw=0.8, label=f"T{thr}")
         ax.set(xlabel="t (s)", ylabel=lab, title=lab)
         ax.legend(ncol=3, fontsize=8)
     if int(ds.attrs.get("diverged", 0)):
@@ -296,5 +308,13 @@ def summary_figure(ds, path, title: str = "") -> None:
                      f"({ds.attrs['divergence_signal']})", color="red")
     else:
         fig.suptitle(title)
+    return fig
+
+
+def summary_figure(ds, path, title: str = "") -> None:
+    """Path vs reference, pose errors, commanded and applied thrust of one run, as a PNG."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    fig = summary_figure_object(ds, title)
+    FigureCanvasAgg(fig)  # attaches itself to the figure: savefig renders with Agg
     fig.savefig(path, dpi=90)
-    plt.close(fig)
