@@ -286,7 +286,9 @@ def test_killed_campaign_resumes_without_loss_duplicates_or_recomputation(tmp_pa
 
 
 def test_interrupt_keeps_finished_runs(tmp_path):
-    cfile, out = write_campaign(tmp_path, runs=100), tmp_path / "out"
+    # far more runs than can finish before the signal lands (200 pairs once took ~3 s, and the
+    # campaign could end before the Ctrl-C did): the interrupt, not the end, must stop it
+    cfile, out = write_campaign(tmp_path, runs=2000), tmp_path / "out"
     proc = _cli("campaign", str(cfile), "--out", str(out), "--workers", "2", "--no-progress")
     _wait_for_parts(out, 2, proc)
     os.kill(proc.pid, signal.SIGINT)
@@ -295,9 +297,9 @@ def test_interrupt_keeps_finished_runs(tmp_path):
     assert proc.returncode == 130, err
     assert "interrupted" in err and "--resume" in err and "Traceback" not in err
     kept = pd.read_parquet(out / "runs.parquet")
-    assert 0 < len(kept) < 200 and not kept.duplicated(["run", "controller"]).any()
+    assert 0 < len(kept) < 4000 and not kept.duplicated(["run", "controller"]).any()
     r = CliRunner().invoke(app, ["campaign", "compare", str(out)])
-    assert r.exit_code == 0 and "(incomplete)" in r.output and f"{len(kept)}/200 runs" in r.output
+    assert r.exit_code == 0 and "(incomplete)" in r.output and f"{len(kept)}/4000 runs" in r.output
 
 
 def test_resume_refuses_a_different_campaign(tmp_path):
