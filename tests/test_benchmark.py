@@ -19,7 +19,7 @@ from marine_ftc.benchmark import (
     run_benchmark,
     suite_campaigns,
 )
-from marine_ftc.campaign import EXAMPLES, CampaignPlan, validate_campaign
+from marine_ftc.campaign import EXAMPLES, CampaignPlan, validate_campaign, wilson_interval
 from marine_ftc.campaign.compare import (
     compare_runs,
     regressions_of,
@@ -269,3 +269,18 @@ def test_benchmark_cli_refuses_bad_options(tmp_path):
     assert r.exit_code == 2 and "error: --draws:" in r.output
     r = CliRunner().invoke(app, ["benchmark", "nosuch", "--out", str(tmp_path / "b")])
     assert r.exit_code == 2 and "nosuch" in r.output
+
+
+def test_survival_figure_takes_full_and_empty_survival():
+    """100 % and 0 % of a class: the interval's bounds may sit a rounding error inside the rate."""
+    from marine_ftc.benchmark import survival_figure
+
+    def entry(k, n):
+        lo, hi = wilson_interval(k, n)
+        return {"runs": n, "survived": k, "rate": k / n, "ci95": [lo, hi]}
+
+    card = {"draws": 7, "controllers": {
+        "a": {RANDOM_FAULTS: {"survival_by_class": {"feasible": entry(5, 5), "infeasible": entry(0, 2)}}},
+        "b": {RANDOM_FAULTS: {"survival_by_class": {"feasible": entry(4, 5), "infeasible": entry(2, 2)}}}}}
+    png = survival_figure(card)
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 1000

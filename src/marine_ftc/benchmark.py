@@ -534,8 +534,9 @@ def survival_figure(card: dict) -> bytes:
                 continue
             xs.append(i + (j - (len(keys) - 1) / 2) * width)
             ys.append(100 * s["rate"])
-            lo.append(100 * (s["rate"] - s["ci95"][0]))
-            hi.append(100 * (s["ci95"][1] - s["rate"]))
+            # a Wilson bound can sit a rounding error inside the rate (100 % of n: 0.99999...)
+            lo.append(100 * max(0.0, s["rate"] - s["ci95"][0]))
+            hi.append(100 * max(0.0, s["ci95"][1] - s["rate"]))
         ax.bar(xs, ys, width=width, yerr=[lo, hi], capsize=3, label=key)
     ax.set_xticks(range(len(classes)), classes)
     ax.set_ylabel("survival (%)")

@@ -60,5 +60,6 @@ def benchmark_cmd(
     computed = sum(res.computed.values())
     skipped = sum(res.skipped.values())
     typer.echo(f"{computed} runs computed, {skipped} already there, {res.bounds_computed} lower "
-               f"bounds computed; wrote {out / 'scorecard.md'}, {out / 'scorecard.json'}",
+               f"bounds computed; wrote {out / 'scorecard.md'}, {out / 'scorecard.json'}, "
+               f"{out / 'report.html'}",
                err=True)
