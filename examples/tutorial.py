@@ -191,3 +191,27 @@ for name, res in results.items():
           f"{m['rms_heading_error_steady']:.3f} rad, applied thrust "
           f"{m['thrust_applied_total'] / bound.strict_applied:.2f} x the bound, "
           f"diverged: {m['diverged']}")
+
+# %% [markdown]
+# ## 7. Benchmark it
+#
+# To put a controller through the versioned benchmark suite (the paper, slow poor contact and
+# the random-fault campaign, with PEFC and AOFC beside it and every seed recorded), make it
+# importable and name it as `module:builder` -- or install it with an entry point in the group
+# `marine_ftc.controllers`, as `examples/marine-ftc-pid` does -- then:
+#
+#     marine-ftc benchmark mypackage.controllers:build --draws 50 --out out/bench
+#
+# which writes `scorecard.md`, `scorecard.json` and a self-contained `report.html`
+# (README, "Bring your own controller"; docs/benchmark.md). Here, the card of the example PID
+# package with a handful of short draws, in this process:
+
+# %%
+from marine_ftc.benchmark import run_benchmark
+
+card = run_benchmark(["pid"], OUT / "benchmark", draws=2 if QUICK else 20, workers=0, progress=False,
+                     duration=45.0 if QUICK else None).scorecard
+for key, entry in card["controllers"].items():
+    print(f"{key:5s} random-fault survival {entry['random-faults']['survival']['survived']}/"
+          f"{entry['random-faults']['survival']['runs']}")
+print("report:", OUT / "benchmark" / "report.html")

@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from support import PLANT, A, B, make_scenario
 
@@ -187,6 +187,7 @@ def random_cases(rng, m, G_random):
 
 @settings(max_examples=40, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), G_random=st.booleans(), command=st.booleans())
+@example(seed=1287, G_random=True, command=True)  # HiGHS buys cost with violation (found on CI)
 def test_exact_solvers_agree_with_linprog(seed, G_random, command):
     rng = np.random.default_rng(seed)
     G, tau, lo, hi, zeta, ths = random_cases(rng, 12, G_random)
@@ -205,7 +206,15 @@ def test_exact_solvers_agree_with_linprog(seed, G_random, command):
     assert np.all(r1 <= r2 + 1e-7 * scale)
     np.testing.assert_allclose(r1, r2, atol=1e-6 * scale.max())
     assert np.all(feas == (r2 <= 1e-5 * scale))
-    np.testing.assert_allclose(cost, cost2, rtol=1e-4, atol=1e-4 * w.max())
+    tol = 1e-4 * w.max()
+    np.testing.assert_allclose(cost[feas], cost2[feas], rtol=1e-4, atol=tol)
+    # an infeasible row is lexicographic: least violation, then least cost at that violation.
+    # HiGHS' stage 2 may exceed the least violation by its tolerance (~1e-9 relative) and buy
+    # cost with it (seed 1287: 7.8e-6 N more violation, 0.55 N s less cost with weights 1/0.05):
+    # the exact cost is never below the LP's, and close to it
+    inf = ~feas
+    assert np.all(cost[inf] >= cost2[inf] - 1e-6 * np.abs(cost2[inf]) - tol)
+    np.testing.assert_allclose(cost[inf], cost2[inf], rtol=1e-2, atol=tol)
     assert np.all(U >= lo - 1e-7) and np.all(U <= hi + 1e-7)
 
 

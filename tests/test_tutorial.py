@@ -25,3 +25,6 @@ def test_the_tutorial_runs_and_writes_what_it_says(tmp_path):
     line = next(ln for ln in out.splitlines() if ln.startswith("body-pd"))
     assert "diverged: False" in line
     assert float(line.split("RMS position ")[1].split(" m")[0]) < 1.0
+    # and the benchmark card of the example package's PID, beside the references
+    assert all(f"{k:5s} random-fault survival" in out for k in ("pefc", "aofc", "pid"))
+    assert (tmp_path / "benchmark" / "report.html").exists()
