@@ -81,13 +81,19 @@ def _all_onsets(ds) -> list[float]:
 
 # ----------------------------------------------------------------------------- Figs 5-12
 
+def _thruster_axes(plt, n: int):
+    """One row of axes per thruster, sharing the time axis (Figs 5, 9, 10, 11)."""
+    fig, axes = plt.subplots(n, 1, figsize=(10, 2.0 * n), sharex=True, constrained_layout=True)
+    return fig, np.atleast_1d(axes)
+
+
 def fig05_faults(datasets: dict, bound) -> Figure:
     """Fig. 5: effectiveness zeta, stuck indicator chi and stuck thrust theta_s per thruster."""
     plt = _pyplot()
     ref = _first(datasets)
     t, n, onsets = ref["time"].values, ref.sizes["thruster"], _onsets(ref)
-    fig, axes = plt.subplots(n, 1, figsize=(10, 2.0 * n), sharex=True, constrained_layout=True)
-    for i, ax in enumerate(np.atleast_1d(axes)):
+    fig, axes = _thruster_axes(plt, n)
+    for i, ax in enumerate(axes):
         ax.plot(t, ref["zeta"].values[:, i], lw=0.6, label="effectiveness zeta")
         ax.plot(t, ref["chi"].values[:, i], lw=1.2, label="stuck indicator chi")
         ax2 = ax.twinx()
@@ -98,7 +104,7 @@ def fig05_faults(datasets: dict, bound) -> Figure:
         if i == 0:
             ax.legend(loc="lower right", fontsize=7)
             ax2.legend(loc="upper right", fontsize=7)
-    np.atleast_1d(axes)[-1].set_xlabel("t (s)")
+    axes[-1].set_xlabel("t (s)")
     fig.suptitle("Fig. 5 -- fault profile per thruster (Eq. 13, Table 1)")
     return fig
 
@@ -164,16 +170,16 @@ def fig09_thrust(datasets: dict, bound) -> Figure:
     plt = _pyplot()
     ref = _first(datasets)
     t, n, onsets = ref["time"].values, ref.sizes["thruster"], _onsets(ref)
-    fig, axes = plt.subplots(n, 1, figsize=(10, 2.0 * n), sharex=True, constrained_layout=True)
-    for i, ax in enumerate(np.atleast_1d(axes)):
+    fig, axes = _thruster_axes(plt, n)
+    for i, ax in enumerate(axes):
         for c in ("aofc", "pefc"):
             if c in datasets:
                 ax.plot(t, datasets[c]["command"].values[:, i], lw=0.6, label=f"{c.upper()} command",
                         **STYLES.get(c, {}))
         ax.set_ylabel(f"T{i + 1} (N)")
         _mark_onsets(ax, [onsets[i]])
-    np.atleast_1d(axes)[0].legend(loc=LEGEND_LOC, ncol=2, fontsize=8)
-    np.atleast_1d(axes)[-1].set_xlabel("t (s)")
+    axes[0].legend(loc=LEGEND_LOC, ncol=2, fontsize=8)
+    axes[-1].set_xlabel("t (s)")
     fig.suptitle("Fig. 9 -- thruster commands, PEFC vs AOFC")
     return fig
 
@@ -184,8 +190,8 @@ def fig10_event_thrust(datasets: dict, bound) -> Figure:
     ref = _first(datasets)
     t, n = ref["time"].values, ref.sizes["thruster"]
     pe = datasets.get("pefc")
-    fig, axes = plt.subplots(n, 1, figsize=(10, 2.0 * n), sharex=True, constrained_layout=True)
-    for i, ax in enumerate(np.atleast_1d(axes)):
+    fig, axes = _thruster_axes(plt, n)
+    for i, ax in enumerate(axes):
         if "pfc" in datasets:
             ax.plot(t, datasets["pfc"]["command"].values[:, i], lw=0.6, alpha=0.7,
                     label="PFC (every sample)", **STYLES["pfc"])
@@ -196,8 +202,8 @@ def fig10_event_thrust(datasets: dict, bound) -> Figure:
             ax.plot(t[ev], pe["command"].values[ev, i], "|", ms=4, color="k", alpha=0.4,
                     label="events")
         ax.set_ylabel(f"T{i + 1} (N)")
-    np.atleast_1d(axes)[0].legend(loc=LEGEND_LOC, ncol=3, fontsize=8)
-    np.atleast_1d(axes)[-1].set_xlabel("t (s)")
+    axes[0].legend(loc=LEGEND_LOC, ncol=3, fontsize=8)
+    axes[-1].set_xlabel("t (s)")
     fig.suptitle("Fig. 10 -- event-triggered thrust (Eqs. 47-48)")
     return fig
 
@@ -208,16 +214,16 @@ def fig11_intervals(datasets: dict, bound) -> Figure:
     ref = _first(datasets)
     t, n = ref["time"].values, ref.sizes["thruster"]
     pe = datasets.get("pefc")
-    fig, axes = plt.subplots(n, 1, figsize=(10, 2.0 * n), sharex=True, constrained_layout=True)
+    fig, axes = _thruster_axes(plt, n)
     if pe is not None:
         cmd = pe["command"].values
-        for i, ax in enumerate(np.atleast_1d(axes)):
+        for i, ax in enumerate(axes):
             idx = np.flatnonzero(np.diff(cmd[:, i]) != 0) + 1
             times = t[idx]
             if times.size > 1:
                 ax.plot(times[1:], np.diff(times), ".", ms=2)
             ax.set(ylabel=f"T{i + 1} (s)", yscale="log")
-    np.atleast_1d(axes)[-1].set_xlabel("t (s)")
+    axes[-1].set_xlabel("t (s)")
     fig.suptitle("Fig. 11 -- PEFC: time between consecutive updates of each thruster")
     return fig
 
