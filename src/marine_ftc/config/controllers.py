@@ -53,18 +53,24 @@ def current_path(path: str) -> str:
     return path
 
 
-def _renamed(model: str, data):
-    """Accept a renamed key under its old name (deprecated, a FutureWarning says the new one)."""
-    if not isinstance(data, dict):
+class _RenamedKeys(BaseModel):
+    """A config model whose keys in :data:`RENAMED` (under its class name) are still read under
+    their old names (deprecated: a FutureWarning names the new key)."""
+
+    @model_validator(mode="before")
+    @classmethod
+    def _old_keys(cls, data):
+        if not isinstance(data, dict):
+            return data
+        data = dict(data)
+        for old, new in RENAMED.get(cls.__name__, {}).items():
+            if old in data:
+                if new in data:
+                    raise ValueError(f"'{old}' is the old name of '{new}': give only '{new}'")
+                warnings.warn(f"[{cls.__name__}] key '{old}' is deprecated, use '{new}'",
+                              FutureWarning, stacklevel=2)
+                data[new] = data.pop(old)
         return data
-    data = dict(data)
-    for old, new in RENAMED[model].items():
-        if old in data:
-            if new in data:
-                raise ValueError(f"'{old}' is the old name of '{new}': give only '{new}'")
-            warnings.warn(f"[{model}] key '{old}' is deprecated, use '{new}'", FutureWarning, stacklevel=2)
-            data[new] = data.pop(old)
-    return data
 
 
 def _positive(value, name: str) -> list[tuple[str, str]]:
@@ -173,15 +179,10 @@ class AOFCConfig(BaseModel):
 
 # ----------------------------------------------------------------------------- PEFC
 
-class ObserverConfig(BaseModel):
+class ObserverConfig(_RenamedKeys):
     """Terminal sliding-mode observer (paper's observer table) and its differentiator."""
 
     model_config = _cfg
-
-    @model_validator(mode="before")
-    @classmethod
-    def _old_keys(cls, data):
-        return _renamed("ObserverConfig", data)
 
     b: Triple = Field(default=(1.13, 1.52, 1.52), description="E = diag(b_1..b_3), Eq. 22")
     epsilon: Triple = Field(default=(100.0, 112.0, 120.0), description="eps_i, Eq. 23")
@@ -270,15 +271,10 @@ class FaultAwareConfig(BaseModel):
         default=("surge", "yaw", "sway"), description="axes kept first when the demand is infeasible")
 
 
-class PEFCConfig(BaseModel):
+class PEFCConfig(_RenamedKeys):
     """PEFC gains (paper's controller table) and options."""
 
     model_config = _cfg
-
-    @model_validator(mode="before")
-    @classmethod
-    def _old_keys(cls, data):
-        return _renamed("PEFCConfig", data)
 
     delta: Triple = Field(default=(12000.0, 10000.0, 16000.0), description="delta_1..3, Eq. 44")
     sigma: float | list[float] = Field(default=0.1, description="sigma_i (per thruster), Eqs. 17, 44")
