@@ -47,10 +47,6 @@ def _with_seed(sc, seed: int):
     return sc.model_copy(update={"simulation": sc.simulation.model_copy(update={"seed": seed})})
 
 
-def _scalar_keys(m: dict) -> list[str]:
-    return [k for k, v in m.items() if isinstance(v, int | float) and not isinstance(v, bool)]
-
-
 def _aggregate(per_seed: list[dict]) -> tuple[dict, dict]:
     """Mean (for numbers and per-thruster lists) and std over seeds; flags: any; others: first."""
     first = per_seed[0]
