@@ -270,6 +270,10 @@ class FaultAwareConfig(BaseModel):
     priority: tuple[Literal["surge", "sway", "yaw"], Literal["surge", "sway", "yaw"],
                     Literal["surge", "sway", "yaw"]] = Field(
         default=("surge", "yaw", "sway"), description="axes kept first when the demand is infeasible")
+    saturation: Literal["priority", "direction"] = Field(
+        default="priority",
+        description="an infeasible demand: scale the lowest-priority axis first (priority) or the "
+        "whole demand, keeping its direction (direction)")
     latch_retest: bool = Field(
         default=False, description="re-admit a latched thruster every retest_period s (it re-latches if still dead)")
     retest_period: float = Field(default=10.0, gt=0, description="s a thruster stays latched before a re-test")
@@ -297,6 +301,13 @@ class PEFCConfig(_RenamedKeys):
     model_config = _cfg
 
     delta: Triple = Field(default=(12000.0, 10000.0, 16000.0), description="delta_1..3, Eq. 44")
+    transient_delta: tuple[float, float, float] = Field(
+        default=(0.0, 0.0, 0.0),
+        description="N s/m, N s/m, N m s: extra force gain on the part of |Y_e| beyond "
+        "transient_band (0: off; docs/pefc_fa.md, 'Turns')")
+    transient_band: tuple[float, float, float] = Field(
+        default=(0.05, 0.05, 0.01),
+        description="m/s, m/s, rad/s: velocity error below which only delta acts")
     sigma: float | list[float] = Field(default=0.1, description="sigma_i (per thruster), Eqs. 17, 44")
     a: Triple = Field(default=(0.005, 0.0005, 0.05), description="MLP gains a_i, Eqs. 42, 46")
     mlp_leakage: Triple = Field(default=(0.02, 0.02, 0.02),
@@ -323,6 +334,11 @@ class PEFCConfig(_RenamedKeys):
                           ("observer.switching_gain", self.observer.switching_gain),
                           ("delta", self.delta), ("a", self.a), ("mlp_leakage", self.mlp_leakage)):
             out += _positive(arr, name)
+        for j, (g, b) in enumerate(zip(self.transient_delta, self.transient_band, strict=True)):
+            if g < 0:
+                out.append((f"transient_delta[{j}]", f"must be >= 0 (got {g})"))
+            if b <= 0:
+                out.append((f"transient_band[{j}]", f"must be > 0 (got {b})"))
         if len(set(self.fault_aware.priority)) != 3:
             out.append(("fault_aware.priority", "must name surge, sway and yaw once each"))
         return out

@@ -337,10 +337,15 @@ def _least_squares_few(B, cols, k, tau, lim, weights, out) -> None:
 
 
 @njit(cache=True)
-def allocate_fault_aware(G, zeta_eff, tau, lim, priority, zeta_dead, out, l2=0.0) -> int:
+def allocate_fault_aware(G, zeta_eff, tau, lim, priority, zeta_dead, out, l2=0.0,
+                         direction=False) -> int:
     """Fault-aware allocation (module docstring). Returns 0 exact, 1 axes scaled, 2 rank < 3.
 
-    ``priority`` lists the axes (0 surge, 1 sway, 2 yaw) from highest to lowest.
+    ``priority`` lists the axes (0 surge, 1 sway, 2 yaw) from highest to lowest.  An
+    infeasible demand (three or more live thrusters) is met by scaling the lowest-priority axis
+    first or, with ``direction``, by the largest feasible multiple ``s tau`` (``0 <= s < 1``,
+    by bisection): the generalized force keeps the demanded direction (Durham's direct
+    allocation on the attainable set).
     """
     n = zeta_eff.shape[0]
     B = np.empty((3, n))
@@ -362,6 +367,20 @@ def allocate_fault_aware(G, zeta_eff, tau, lim, priority, zeta_dead, out, l2=0.0
         return 0
     t2 = tau.copy()
     trial = np.zeros(n)
+    if direction:  # s tau with the largest feasible s: tau's direction kept
+        lo, hi = 0.0, 1.0
+        for _ in range(20):
+            mid = 0.5 * (lo + hi)
+            for a in range(3):
+                t2[a] = mid * tau[a]
+            if solve_min_l1(B, cols, k, t2, lim, trial, l2):
+                lo = mid
+            else:
+                hi = mid
+        for a in range(3):
+            t2[a] = lo * tau[a]
+        solve_min_l1(B, cols, k, t2, lim, out, l2)
+        return 1
     for r in range(2, -1, -1):  # lowest priority first
         ax = priority[r]
         full = t2[ax]

@@ -73,6 +73,7 @@ def _fault_aware_values(fa: FaultAwareConfig, ts: float) -> dict[str, object]:
         "fa_reg_a": float(np.exp(-ts / fa.regression_filter)) if fa.regression_filter > 0.0 else 0.0,
         "fa_lag_b": float(np.exp(-ts / fa.thruster_lag)) if fa.thruster_lag > 0.0 else 0.0,
         "fa_excitation_window": max(1.0, round((fa.regression_filter + fa.thruster_lag) / ts)),
+        "fa_direction": _flag(fa.saturation == "direction"),
     }
 
 
@@ -86,7 +87,8 @@ def pefc_params(cfg: PEFCConfig, ctx: ControlContext) -> dict[str, object]:
         "obs_h_rate": o.h_rate, "obs_substeps": float(o.substeps if rp.observer_substeps else 1),
         "lev_L": o.differentiator_L, "lev_lambda1": o.differentiator_lambda1,
         "lev_lambda0": o.differentiator_lambda0,
-        "delta": cfg.delta, "mlp_a": cfg.a, "mlp_leakage": cfg.mlp_leakage,
+        "delta": cfg.delta, "transient_delta": cfg.transient_delta,
+        "transient_band": cfg.transient_band, "mlp_a": cfg.a, "mlp_leakage": cfg.mlp_leakage,
         "trig_enabled": _flag(t.enabled), "trig_d": t.d, "trig_m": t.m,
         "trig_vector": _flag(t.mode == "vector"), "trig_relative_to_held": _flag(t.relative_to == "held"),
         **{f"sw_{name}": _flag(getattr(rp, name)) for name in PEFC_SWITCHES},

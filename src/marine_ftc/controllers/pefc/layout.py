@@ -22,6 +22,8 @@ PEFC_PARAMS, PEFC_STATE, PEFC_DIAG = controller_layouts(
         # control law (Eq. 44) and MLP (Eq. 46)
         Field("delta", 3, "delta_1..3, Eq. 44"), Field("mlp_a", 3, "a_i, Eq. 46"),
         Field("mlp_leakage", 3, "chi_i, Eq. 46"),
+        Field("transient_delta", 3, "extra force gain beyond the band (0: off)"),
+        Field("transient_band", 3, "|Y_e| below which only delta acts"),
         # event trigger (Eqs. 47-48)
         Field("trig_enabled"), Field("trig_d"), Field("trig_m"), Field("trig_vector"),
         Field("trig_relative_to_held"),
@@ -49,6 +51,7 @@ PEFC_PARAMS, PEFC_STATE, PEFC_DIAG = controller_layouts(
         Field("fa_reg_a", 1, "exp(-Ts / regression_filter)"),
         Field("fa_lag_b", 1, "exp(-Ts / thruster_lag), 0 without lag"),
         Field("fa_excitation_window", 1, "samples a command change keeps the update on"),
+        Field("fa_direction", 1, "1: an infeasible demand keeps its direction (saturation)"),
     ),
     state=(
         Field("y_hat", 3, "observer's Y_hat (Eq. 21)", default=0.0),

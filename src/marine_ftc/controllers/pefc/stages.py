@@ -131,6 +131,8 @@ def control_law(p, s, kin, phi, tau):
     i_d_hat = at(s, S.d_hat)
     i_d_filt = at(s, S.d_filt)
     i_delta = at(p, P.delta)
+    i_transient = at(p, P.transient_delta)
+    i_band = at(p, P.transient_band)
     i_mlp_a = at(p, P.mlp_a)
     i_theta_hat = at(s, S.theta_hat)
     force_domain = flag(p, P.sw_delta_force_domain)
@@ -154,6 +156,10 @@ def control_law(p, s, kin, phi, tau):
         rob_term = p[i_mlp_a + a] * s[i_theta_hat + a] * phi * phi
         robust = -rob_term * ye if robust_signed else rob_term * ye * ye
         tau[a] = m_a * (kin[Kin.dy_d + a] - d_use[a] + robust) - gain * ye + up_scale * up
+        extra = p[i_transient + a]
+        if extra > 0.0:  # transient stiffness: the part of |Y_e| beyond the band
+            band = p[i_band + a]
+            tau[a] -= extra * (ye - min(max(ye, -band), band))
 
 
 @njit(cache=True, inline="always")
