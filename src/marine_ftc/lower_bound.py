@@ -792,3 +792,79 @@ def _impulse_allocation(G, J, lo, hi, w, o, method):
     feas = np.abs(r).sum(axis=1) <= 10 * FORCE_TOL * (1.0 + np.abs(J[first]).sum(axis=1))
     inv = inv.ravel()
     return U[inv], cost[inv], feas[inv]
+
+
+# ----------------------------------------------------------------------------- heading steps
+
+
+@dataclass(frozen=True)
+class HeadingStepBound:
+    """:func:`heading_step_bound`: the least ``integral e3^2 dt`` any controller can reach over
+    ``window`` s after a step of the reference heading, and the run's own."""
+
+    t_step: float
+    window: float
+    moment_limit: float  # N m, the yaw moment the bound allows
+    ise_bound: float  # rad^2 s
+    ise_run: float  # rad^2 s
+    e3_bound: np.ndarray  # the bound's e3 on the samples of the window
+
+
+def reference_heading_steps(dataset, tol: float = 1e-3) -> np.ndarray:
+    """Times (of a run's ``dataset``) after which the reference heading jumps: samples where
+    ``psi_d`` moves by more than ``tol`` rad beyond what ``dpsi_d`` explains (the trapezoid's
+    non-tangent arc joins, Eq. 58: ``atan(3/4) - atan(2/3) = 0.0555`` rad at 53, 62, 118 and
+    127 s)."""
+    t = dataset["time"].values
+    psi, dpsi = dataset["psi_d"].values, dataset["dpsi_d"].values
+    jump = np.diff(psi) - 0.5 * (dpsi[1:] + dpsi[:-1]) * np.diff(t)
+    jump = (jump + np.pi) % (2.0 * np.pi) - np.pi
+    return t[:-1][np.abs(jump) > tol]
+
+
+def heading_step_bound(scenario, dataset, t_step: float, window: float = 3.0,
+                       margin: float = 200.0) -> HeadingStepBound:
+    """Lower bound on the heading error after a reference heading step, for this run's state.
+
+    From the run's own ``e3`` and ``r`` at the first sample after ``t_step`` (the step is in),
+    the yaw axis alone, ``m33 r' = tau_r + N_r r``, ``e3' = r - dpsi_d(t)``, with
+    ``|tau_r| <= sum_i |G_3i| theta_max_i + margin`` (``margin``, N m, covers what the relaxation
+    leaves out: the quadratic damping, the Coriolis moment and the current, each small at these
+    rates), held over each sample: ``min sum e3_k^2 Ts`` is a bounded linear least-squares problem
+    (exact ZOH discretisation, scipy's ``lsq_linear``).  It ignores that surge and sway need
+    thrust at the same time, so no controller with these thrusters can do better.
+    """
+    from scipy.optimize import lsq_linear
+    from scipy.signal import cont2discrete
+
+    v = scenario.vehicle
+    G = np.asarray(scenario.thrusters.G, float)
+    tm = scenario.thrusters.theta_max
+    tm = np.full(G.shape[1], float(tm)) if not isinstance(tm, list) else np.asarray(tm, float)
+    umax = float(np.sum(np.abs(G[2]) * tm) + margin)
+    t = dataset["time"].values
+    ts = float(t[1] - t[0])
+    k0 = int(np.searchsorted(t, t_step + 1e-9))
+    n = min(int(round(window / ts)), len(t) - k0)
+    w = dataset["dpsi_d"].values[k0:k0 + n]
+    a = np.array([[0.0, 1.0], [0.0, v.N_r / v.m33]])
+    b = np.array([[0.0, -1.0], [1.0 / v.m33, 0.0]])
+    ad, bd, *_ = cont2discrete((a, b, np.eye(2), np.zeros((2, 2))), ts, method="zoh")
+    powers = [np.eye(2)]
+    for _ in range(n):
+        powers.append(ad @ powers[-1])
+    hu = np.zeros((n, n))
+    hw = np.zeros((n, n))
+    free = np.zeros(n)
+    x0 = np.array([dataset["e3"].values[k0], dataset["r"].values[k0]])
+    for k in range(n):
+        free[k] = (powers[k] @ x0)[0]
+        for j in range(k):
+            hu[k, j] = (powers[k - 1 - j] @ bd[:, 0])[0]
+            hw[k, j] = (powers[k - 1 - j] @ bd[:, 1])[0]
+    c = free + hw @ w
+    sol = lsq_linear(hu, -c, bounds=(-umax, umax), method="bvls")
+    e_opt = c + hu @ sol.x
+    e_run = dataset["e3"].values[k0:k0 + n]
+    return HeadingStepBound(float(t_step), n * ts, umax, float(np.sum(e_opt ** 2) * ts),
+                            float(np.sum(e_run ** 2) * ts), e_opt)
