@@ -439,7 +439,8 @@ _LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.{k}" for c in ("pefc
                                for k in ("regression_filter", "thruster_lag", "follow_kinematic_lag"))
 # PEFC's transient stiffness and the fault-aware allocation's saturation mode (docs/pefc_fa.md)
 _LATER_SCENARIO_PATHS += tuple(f"controller.{c}.{k}" for c in ("pefc", "pefc_fa")
-                               for k in ("transient_delta", "transient_band", "fault_aware.saturation"))
+                               for k in ("transient_delta", "transient_band", "fault_aware.saturation",
+                                         "fault_aware.direction_min_scale"))
 
 
 def _default_scenario_dump() -> dict:

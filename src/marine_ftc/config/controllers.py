@@ -274,6 +274,10 @@ class FaultAwareConfig(BaseModel):
         default="priority",
         description="an infeasible demand: scale the lowest-priority axis first (priority) or the "
         "whole demand, keeping its direction (direction)")
+    direction_min_scale: float = Field(
+        default=0.0, ge=0, le=1,
+        description="with saturation = direction: the share of the demand below which the priority "
+        "order takes over (a demand far outside what the thrusters give keeps surge first)")
     latch_retest: bool = Field(
         default=False, description="re-admit a latched thruster every retest_period s (it re-latches if still dead)")
     retest_period: float = Field(default=10.0, gt=0, description="s a thruster stays latched before a re-test")

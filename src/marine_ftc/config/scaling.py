@@ -286,6 +286,7 @@ RULES: dict[type[BaseModel], dict[str, Rule]] = {
         "thruster_lag": ("s", "x s_t", lambda v, sc: v * sc.time),
         "follow_kinematic_lag": _SAME,
         "saturation": _SAME,
+        "direction_min_scale": _SAME,
     },
     PEFCConfig: {
         "delta": ("N s/m (N m s yaw)", "x r_m / s_t",

@@ -338,14 +338,16 @@ def _least_squares_few(B, cols, k, tau, lim, weights, out) -> None:
 
 @njit(cache=True)
 def allocate_fault_aware(G, zeta_eff, tau, lim, priority, zeta_dead, out, l2=0.0,
-                         direction=False) -> int:
+                         direction=False, direction_min=0.0) -> int:
     """Fault-aware allocation (module docstring). Returns 0 exact, 1 axes scaled, 2 rank < 3.
 
     ``priority`` lists the axes (0 surge, 1 sway, 2 yaw) from highest to lowest.  An
     infeasible demand (three or more live thrusters) is met by scaling the lowest-priority axis
     first or, with ``direction``, by the largest feasible multiple ``s tau`` (``0 <= s < 1``,
     by bisection): the generalized force keeps the demanded direction (Durham's direct
-    allocation on the attainable set).
+    allocation on the attainable set) -- as long as ``s >= direction_min``; below it, the
+    priority order again (a demand far outside the attainable set, scaled whole, would give up
+    surge with the rest).
     """
     n = zeta_eff.shape[0]
     B = np.empty((3, n))
@@ -377,10 +379,13 @@ def allocate_fault_aware(G, zeta_eff, tau, lim, priority, zeta_dead, out, l2=0.0
                 lo = mid
             else:
                 hi = mid
+        if lo >= direction_min:
+            for a in range(3):
+                t2[a] = lo * tau[a]
+            solve_min_l1(B, cols, k, t2, lim, out, l2)
+            return 1
         for a in range(3):
-            t2[a] = lo * tau[a]
-        solve_min_l1(B, cols, k, t2, lim, out, l2)
-        return 1
+            t2[a] = tau[a]
     for r in range(2, -1, -1):  # lowest priority first
         ax = priority[r]
         full = t2[ax]

@@ -74,6 +74,7 @@ def _fault_aware_values(fa: FaultAwareConfig, ts: float) -> dict[str, object]:
         "fa_lag_b": float(np.exp(-ts / fa.thruster_lag)) if fa.thruster_lag > 0.0 else 0.0,
         "fa_excitation_window": max(1.0, round((fa.regression_filter + fa.thruster_lag) / ts)),
         "fa_direction": _flag(fa.saturation == "direction"),
+        "fa_direction_min": fa.direction_min_scale,
     }
 
 

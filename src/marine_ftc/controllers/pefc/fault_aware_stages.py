@@ -250,7 +250,8 @@ def fault_aware_allocation(p, zeta_eff, tau, law):
         prio[r] = int(fa_priority[r])
     thr = np.zeros(n)
     status = allocate_fault_aware(g, zeta_eff, tau, theta_max, prio, value(p, P.fa_zeta_dead),
-                                  thr, value(p, P.fa_l2_weight), flag(p, P.fa_direction))
+                                  thr, value(p, P.fa_l2_weight), flag(p, P.fa_direction),
+                                  value(p, P.fa_direction_min))
     for i in range(n):
         law[i] = log_projection_inverse(min(max(thr[i], -theta_max[i]), theta_max[i]), theta_max[i])
     return status

@@ -52,6 +52,7 @@ PEFC_PARAMS, PEFC_STATE, PEFC_DIAG = controller_layouts(
         Field("fa_lag_b", 1, "exp(-Ts / thruster_lag), 0 without lag"),
         Field("fa_excitation_window", 1, "samples a command change keeps the update on"),
         Field("fa_direction", 1, "1: an infeasible demand keeps its direction (saturation)"),
+        Field("fa_direction_min", 1, "scale below which the priority order takes over"),
     ),
     state=(
         Field("y_hat", 3, "observer's Y_hat (Eq. 21)", default=0.0),
