@@ -139,3 +139,20 @@ def test_bad_transient_settings_are_refused_by_check_and_run_alike(tmp_path, key
     d["controller"]["pefc_fa"][key] = value
     d["controller"]["name"] = "pefc-fa"
     assert_check_and_run_refuse(tmp_path, d, line)
+
+
+def test_far_outside_the_attainable_set_the_priority_order_takes_over():
+    prio = np.array([0, 2, 1])
+    near = np.array([1500.0, 300.0, 300.0])  # just outside: direction kept at s > 0.5
+    far = np.array([8000.0, 3000.0, 3000.0])  # s < 0.5: surge first again
+    for tau, expect_direction in ((near, True), (far, False)):
+        by_dir, by_prio = np.zeros(4), np.zeros(4)
+        allocate_fault_aware(PAPER_G, np.ones(4), tau, LIM, prio, 0.05, by_dir, 0.01, True, 0.5)
+        allocate_fault_aware(PAPER_G, np.ones(4), tau, LIM, prio, 0.05, by_prio, 0.01)
+        got = PAPER_G @ by_dir
+        s = float(got @ tau / (tau @ tau))
+        if expect_direction:
+            assert s > 0.5
+            np.testing.assert_allclose(got, s * tau, atol=1e-3)
+        else:
+            np.testing.assert_array_equal(by_dir, by_prio)
