@@ -42,6 +42,11 @@ ABLATION = (
     ("filtered regression 0.5 s + lag model 0.1 s (on)", {"fault_aware.regression_filter": 0.5,
                                                           "fault_aware.thruster_lag": 0.1}),
     ("compensation filter 0.5 s (holds the BlueROV2)", {"observer.filter_time_constant": 0.5}),
+    # heading steps (off by default; docs/pefc_fa.md, "Heading")
+    ("saturation = direction (on)", {"fault_aware.saturation": "direction"}),
+    ("transient_delta_3 = 50000 (on)", {"transient_delta": [0.0, 0.0, 50000.0]}),
+    ("delta_3 = 55000 + saturation = direction (on)", {"delta": [3000.0, 2500.0, 55000.0],
+                                                       "fault_aware.saturation": "direction"}),
 )
 
 
