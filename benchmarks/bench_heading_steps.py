@@ -14,7 +14,10 @@ over draws):
   (:func:`marine_ftc.lower_bound.heading_step_bound`: the least any allocation of these
   thrusters can reach from the run's own state at each step, surge and sway ignored);
 - the steady RMS heading error, and the RMS it would have with exactly the bound in the step
-  windows and no error elsewhere (a floor no controller goes below).
+  windows and no error elsewhere (a floor no controller goes below);
+- with ``aofc`` among the controllers, each one's command paired against AOFC's total: over the
+  run, in the step windows, and what it would be with AOFC's command in the windows and its
+  own elsewhere (the price of recovering the steps as AOFC does).
 
 ``--set pefc-fa:fault_aware.saturation=direction`` (repeatable; dotted key under the
 controller's section, JSON value) measures a variant.
@@ -37,6 +40,7 @@ from marine_ftc.scenario import builtin_scenario, validate_scenario
 from marine_ftc.simulate import simulate
 
 _EXAMPLE = "random-faults"
+WINDOW = 3.0  # s after each step (heading_step_bound's default window)
 _SECTION = {"pefc-fa": "pefc_fa", "pefc": "pefc", "pfc": "pefc", "aofc": "aofc", "baseline": "baseline"}
 
 
@@ -54,17 +58,23 @@ def _with(scenario, controller: str, sets: dict[str, object]):
 
 
 def step_figures(scenario, controller: str, sets: dict[str, object]) -> list[float]:
+    """Heading figures of one run, then its command (N s) in the step windows and outside."""
     ds = simulate(_with(scenario, controller, sets), controller, record_scenario=False).dataset
     t = ds["time"].values
     ts = float(t[1] - t[0])
     steady = t >= scenario.simulation.transient
     total = float(np.sum(ds["e3"].values[steady] ** 2) * ts)
     span = float(t[steady][-1] - t[steady][0])
-    rows = [heading_step_bound(scenario, ds, tk) for tk in reference_heading_steps(ds)
-            if tk >= scenario.simulation.transient]
+    steps = [tk for tk in reference_heading_steps(ds) if tk >= scenario.simulation.transient]
+    rows = [heading_step_bound(scenario, ds, tk) for tk in steps]
     run = sum(r.ise_run for r in rows)
     bound = sum(r.ise_bound for r in rows)
-    return [run / total, run / bound, np.sqrt(total / span), np.sqrt(bound / span)]
+    near = np.zeros(t.shape, bool)
+    for tk in steps:
+        near |= (t > tk) & (t <= tk + WINDOW)
+    cmd = np.abs(ds["command"].values).sum(axis=1) * ts
+    return [run / total, run / bound, np.sqrt(total / span), np.sqrt(bound / span),
+            float(cmd[near].sum()), float(cmd[~near].sum())]
 
 
 def feasible_draws(seed: int, draws: int):
@@ -102,11 +112,29 @@ def main() -> None:
     if a.draws > 0:
         cases.append((f"random faults, seed {a.seed}, {a.draws} feasible draws (medians)",
                       [sc for _, sc in feasible_draws(a.seed, a.draws)]))
+    paired = []
     for label, scenarios in cases:
+        figs = {c: np.array([step_figures(sc, c, sets.get(c, {})) for sc in scenarios]) for c in ctrls}
         for c in ctrls:
-            f = np.median(np.array([step_figures(sc, c, sets.get(c, {})) for sc in scenarios]), axis=0)
-            name = c + (" " + ", ".join(f"{k}={v}" for k, v in sets[c].items()) if sets.get(c) else "")
-            print(f"| {label} | {name} | {f[0]:.3f} | {f[1]:.2f} | {f[2]:.5f} | {f[3]:.5f} |")
+            f = np.median(figs[c], axis=0)
+            print(f"| {label} | {_label(c, sets)} | {f[0]:.3f} | {f[1]:.2f} | {f[2]:.5f} | {f[3]:.5f} |")
+        if "aofc" in figs:
+            ao = figs["aofc"]
+            ao_total = ao[:, 4] + ao[:, 5]
+            for c in ctrls:
+                f = figs[c]
+                paired.append((label, _label(c, sets), np.median((f[:, 4] + f[:, 5]) / ao_total),
+                               np.median(f[:, 4] / ao_total), np.median((f[:, 5] + ao[:, 4]) / ao_total)))
+    if paired:
+        print("\nCommand (integral of |saturated command|), paired medians over AOFC's total:\n")
+        print("| case | controller | whole run | in the step windows | outside them + AOFC's in them |")
+        print("|---|---|---|---|---|")
+        for row in paired:
+            print(f"| {row[0]} | {row[1]} | {row[2]:.3f} | {row[3]:.3f} | {row[4]:.3f} |")
+
+
+def _label(c: str, sets: dict[str, dict[str, object]]) -> str:
+    return c + (" " + ", ".join(f"{k}={v}" for k, v in sets[c].items()) if sets.get(c) else "")
 
 
 if __name__ == "__main__":
