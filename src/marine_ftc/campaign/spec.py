@@ -440,7 +440,7 @@ _LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.{k}" for c in ("pefc
 # PEFC's transient stiffness and the fault-aware allocation's saturation mode (docs/pefc_fa.md)
 _LATER_SCENARIO_PATHS += tuple(f"controller.{c}.{k}" for c in ("pefc", "pefc_fa")
                                for k in ("transient_delta", "transient_band", "fault_aware.saturation",
-                                         "fault_aware.direction_min_scale"))
+                                         "fault_aware.direction_min_scale", "fault_aware.direction_time"))
 
 
 def _default_scenario_dump() -> dict:

@@ -274,6 +274,10 @@ class FaultAwareConfig(BaseModel):
         default="priority",
         description="an infeasible demand: scale the lowest-priority axis first (priority) or the "
         "whole demand, keeping its direction (direction)")
+    direction_time: float = Field(
+        default=0.0, ge=0,
+        description="s, with saturation = direction: the longest shortfall (infeasible samples in a row) "
+        "that keeps the demand's direction; the priority order after it (0: no limit)")
     direction_min_scale: float = Field(
         default=0.0, ge=0, le=1,
         description="with saturation = direction: the share of the demand below which the priority "

@@ -287,6 +287,7 @@ RULES: dict[type[BaseModel], dict[str, Rule]] = {
         "follow_kinematic_lag": _SAME,
         "saturation": _SAME,
         "direction_min_scale": _SAME,
+        "direction_time": ("s", "x s_t", lambda v, sc: v * sc.time),
     },
     PEFCConfig: {
         "delta": ("N s/m (N m s yaw)", "x r_m / s_t",

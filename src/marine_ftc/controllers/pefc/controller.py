@@ -75,6 +75,7 @@ def _fault_aware_values(fa: FaultAwareConfig, ts: float) -> dict[str, object]:
         "fa_excitation_window": max(1.0, round((fa.regression_filter + fa.thruster_lag) / ts)),
         "fa_direction": _flag(fa.saturation == "direction"),
         "fa_direction_min": fa.direction_min_scale,
+        "fa_direction_samples": float(round(fa.direction_time / ts)),
     }
 
 

@@ -237,10 +237,13 @@ def hold_latched_at_zero(s):
 
 
 @njit(cache=True)
-def fault_aware_allocation(p, zeta_eff, tau, law):
+def fault_aware_allocation(p, s, zeta_eff, tau, law):
     """Least-|command| allocation of ``tau`` on ``G diag(zeta_eff)`` (live columns), then the
     exact ``P^-1`` (Eq. 15) of the clipped thrust into ``law``. Returns the allocation status
-    (0 exact, 1 axes scaled, 2 rank < 3)."""
+    (0 exact, 1 axes scaled, 2 rank < 3). With ``saturation = direction`` an infeasible demand
+    keeps its direction for at most ``direction_time`` (``fa_direction_samples``; 0: always) of
+    consecutive infeasible samples -- a transient such as a reference heading step -- and is met
+    by the priority order after that (a lasting shortfall, where surge must come first)."""
     n = int(value(p, HP.n))
     theta_max = view(p, HP.theta_max)
     g = view(p, HP.g).reshape((3, n))
@@ -249,9 +252,15 @@ def fault_aware_allocation(p, zeta_eff, tau, law):
     for r in range(3):
         prio[r] = int(fa_priority[r])
     thr = np.zeros(n)
+    direction = flag(p, P.fa_direction)
+    run = view(s, S.sat_run)
+    limit = value(p, P.fa_direction_samples)
+    if direction and limit > 0.0 and run[0] >= limit:
+        direction = False
     status = allocate_fault_aware(g, zeta_eff, tau, theta_max, prio, value(p, P.fa_zeta_dead),
-                                  thr, value(p, P.fa_l2_weight), flag(p, P.fa_direction),
+                                  thr, value(p, P.fa_l2_weight), direction,
                                   value(p, P.fa_direction_min))
+    run[0] = run[0] + 1.0 if status == 1 else 0.0
     for i in range(n):
         law[i] = log_projection_inverse(min(max(thr[i], -theta_max[i]), theta_max[i]), theta_max[i])
     return status

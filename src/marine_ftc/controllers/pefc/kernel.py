@@ -87,7 +87,7 @@ def pefc_step(p, s, t, x, ref, cmd, diag):
     control_law(p, s, kin, phi, tau)  # Eq. 44, force
     law = np.zeros(n)
     if flag(p, P.fa_allocation) and not fallback:
-        alloc_status = fault_aware_allocation(p, zeta_eff, tau, law)
+        alloc_status = fault_aware_allocation(p, s, zeta_eff, tau, law)
     else:
         alloc_status = 3 if fallback else 0
         virtual_input(p, s, tau, law)  # Eq. 44, virtual input (G+)

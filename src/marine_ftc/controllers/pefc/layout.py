@@ -53,6 +53,7 @@ PEFC_PARAMS, PEFC_STATE, PEFC_DIAG = controller_layouts(
         Field("fa_excitation_window", 1, "samples a command change keeps the update on"),
         Field("fa_direction", 1, "1: an infeasible demand keeps its direction (saturation)"),
         Field("fa_direction_min", 1, "scale below which the priority order takes over"),
+        Field("fa_direction_samples", 1, "infeasible samples in a row that keep the direction (0: all)"),
     ),
     state=(
         Field("y_hat", 3, "observer's Y_hat (Eq. 21)", default=0.0),
@@ -78,6 +79,7 @@ PEFC_PARAMS, PEFC_STATE, PEFC_DIAG = controller_layouts(
         Field("reg_f", 3, "PEFC-FA: filtered nominal hydrodynamics", default=0.0),
         Field("reg_u", "n", "PEFC-FA: filtered predicted thrust", default=0.0),
         Field("reg_d", "n", "PEFC-FA: predicted delivered thrust (thruster lag model)", default=0.0),
+        Field("sat_run", 1, "PEFC-FA: infeasible allocations in a row", default=0.0),
         Field("reg_since", 1, "PEFC-FA: samples since the last exciting command change", default=1e9),
     ),
     diagnostics=(
