@@ -478,3 +478,90 @@ def test_lagged_retuned_paper_is_held_with_the_lag_aware_identification():
         res[follow] = float(np.sqrt(np.mean(e ** 2)))
     assert res[False] > 1.0  # lost: metres and growing
     assert res[True] < 0.5
+
+
+# --- the fallback's start and its held commands (held-out draws 190 and 229) ---------------
+
+#: draws 190 and 229 of the seed-2 random-faults campaign (docs/pefc_fa.md, "Held-out draws"):
+#: infeasible, held by pefc and aofc, lost by pefc-fa with the fallback's 0.2 rad threshold
+_RUN_190 = {"simulation.seed": 3461943319, "disturbance.amplitude": [58.57568747480437] * 3, "faults": [
+    {"kind": "poor_contact", "thruster": 1, "start": 142.29401632561738, "lo": 0.051308566277703305,
+     "hi": 0.2558327328247779, "hold": 0.6021251389820178},
+    {"kind": "stuck", "thruster": 3, "start": 149.80574814406882, "bias": -179.88013279224833},
+    {"kind": "loss_of_effectiveness", "thruster": 4, "start": 85.1413349950765, "zeta": 0.43160531240117783}]}
+_RUN_229 = {"simulation.seed": 2180553164, "disturbance.amplitude": [38.52902198550942] * 3, "faults": [
+    {"kind": "poor_contact", "thruster": 1, "start": 142.48494431138826, "lo": 0.4714898293204154,
+     "hi": 0.8072939397225194, "hold": 1.2026901622048893},
+    {"kind": "interruption", "thruster": 2, "start": 98.44292144261689},
+    {"kind": "loss_of_effectiveness", "thruster": 3, "start": 105.71233797953596, "zeta": 0.20609238009829156}]}
+
+
+def _fb(draw, duration, **fa):
+    over = {f"controller.pefc_fa.fault_aware.{k}": v for k, v in fa.items()}
+    res = simulate(_paper(**draw, **{"simulation.duration": duration}, **over), controller="pefc-fa",
+                   record_scenario=False)
+    ds = res.dataset
+    t = ds["time"].values
+    ep = np.hypot(ds["e1"].values, ds["e2"].values)
+    return t, ds["diag_allocation_status"].values == 3, ep, ds
+
+
+def _first(t, on, after):
+    return t[np.flatnonzero(on & (t > after))[0]]
+
+
+def test_run_190_needs_an_earlier_fallback_start():
+    # the heading error passes 0.2 rad at 162.8 s: too late, the pseudo-inverse does not recover
+    # it; the same fallback started at 0.1 rad (161.3 s) holds the draw
+    t, on, ep, _ = _fb(_RUN_190, 180.0)
+    assert _first(t, on, 100.0) == pytest.approx(162.8, abs=0.1)
+    assert ep[t > 175].max() > 2.0
+    t, on, ep, _ = _fb(_RUN_190, 180.0, fallback_heading=0.1)
+    assert _first(t, on, 100.0) == pytest.approx(161.3, abs=0.1)
+    assert ep[t > 150].max() < 0.1
+
+
+def test_sustained_error_starts_the_fallback_in_time():
+    # fallback_sustained: the errors low-passed over 0.25 s start it at half the thresholds
+    t, on, ep, ds = _fb(_RUN_190, 180.0, fallback_sustained=0.25)
+    start = _first(t, on, 100.0)
+    assert 160.0 < start < 162.0
+    e3 = np.abs(ds["e3"].values)
+    assert e3[(t > start - 0.01) & (t < start + 0.01)].max() < 0.2  # before the instant threshold
+    assert np.all(~on[(t > 10.0) & (t < 150.0)])  # not before the faults bite
+    assert ep[t > 150].max() < 0.2
+    assert ds["diag_zeta_id_1"].values[on].min() == 1.0  # the pseudo-inverse's healthy model
+
+
+def test_fallback_every_sample_drops_the_held_commands_while_the_error_is_large():
+    # run 229: in the fallback (from 119.6 s) the trigger holds T2's and T3's commands for tens
+    # of seconds while the position error grows past 2.5 m; updating every sample holds it
+    t, on, ep, _ = _fb(_RUN_229, 165.0)
+    assert _first(t, on, 100.0) == pytest.approx(119.6, abs=0.1)
+    assert ep.max() > 2.5
+    t, on2, ep2, ds = _fb(_RUN_229, 165.0, fallback_every_sample=True)
+    np.testing.assert_array_equal(on2[t < 119.6], on[t < 119.6])  # the same until the fallback
+    assert ep2.max() < 2.0
+    events = ds["diag_n_events"].values
+    start = _first(t, on2, 100.0)
+    fresh = on2 & (t >= start) & (t < start + 0.5)  # the error is still large: every sample
+    assert np.all(events[fresh] == 4)
+    assert np.mean(events[~on2 & (t > 20)] == 4) < 0.1  # outside the fallback the trigger holds
+
+
+def test_fallback_switches_off_change_nothing():
+    base = _fb(_RUN_229, 150.0)
+    off = _fb(_RUN_229, 150.0, fallback_every_sample=False, fallback_sustained=0.0,
+              fallback_sustained_level=0.3)
+    for a, b in zip(base[:3], off[:3], strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize("key, value", [("fallback_sustained", -0.1), ("fallback_sustained_level", 0.0),
+                                        ("fallback_sustained_level", 1.5)])
+def test_bad_fallback_keys_name_their_field(key, value):
+    d = builtin_scenario("paper").model_dump(mode="json")
+    d["controller"]["pefc_fa"]["fault_aware"][key] = value
+    with pytest.raises(ConfigError) as exc:
+        validate_scenario(d)
+    assert exc.value.lines[0].startswith(f"controller.pefc_fa.fault_aware.{key}:"), exc.value.lines

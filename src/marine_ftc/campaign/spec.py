@@ -440,6 +440,10 @@ _LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.{k}" for c in ("pefc
 # PEFC's transient stiffness and the fault-aware allocation's saturation mode (docs/pefc_fa.md)
 _LATER_SCENARIO_PATHS += tuple(f"controller.{c}.{k}" for c in ("pefc", "pefc_fa")
                                for k in ("transient_delta", "transient_band", "fault_aware.saturation"))
+# PEFC-FA's fallback: trigger bypass and sustained-error start (docs/pefc_fa.md, item 7)
+_LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.{k}" for c in ("pefc", "pefc_fa")
+                               for k in ("fallback_every_sample", "fallback_sustained",
+                                         "fallback_sustained_level"))
 
 
 def _default_scenario_dump() -> dict:

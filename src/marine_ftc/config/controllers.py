@@ -284,6 +284,17 @@ class FaultAwareConfig(BaseModel):
     fallback_heading: float = Field(default=0.2, gt=0, description="rad, heading error that starts the fallback")
     fallback_hold: float = Field(
         default=5.0, gt=0, description="s below half the thresholds before the fault-aware allocation returns")
+    fallback_every_sample: bool = Field(
+        default=False,
+        description="while the fallback runs and an error is above half its threshold, the event trigger is "
+        "bypassed: every sample updates the commands")
+    fallback_sustained: float = Field(
+        default=0.0, ge=0,
+        description="s, time constant of a low-pass of the tracking errors; > 0: the fallback also starts "
+        "when a low-passed error exceeds fallback_sustained_level x its threshold (0: off)")
+    fallback_sustained_level: float = Field(
+        default=0.5, gt=0, le=1,
+        description="share of fallback_position / fallback_heading at which the low-passed errors start it")
     regression_filter: float = Field(
         default=0.0, ge=0,
         description="s, low-pass applied to both sides of the identification's regression (0: one-sample differences)")

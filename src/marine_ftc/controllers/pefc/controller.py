@@ -74,6 +74,10 @@ def _fault_aware_values(fa: FaultAwareConfig, ts: float) -> dict[str, object]:
         "fa_lag_b": float(np.exp(-ts / fa.thruster_lag)) if fa.thruster_lag > 0.0 else 0.0,
         "fa_excitation_window": max(1.0, round((fa.regression_filter + fa.thruster_lag) / ts)),
         "fa_direction": _flag(fa.saturation == "direction"),
+        "fa_fb_every_sample": _flag(fa.fallback_every_sample),
+        "fa_fb_sustained": _flag(fa.fallback_sustained > 0.0),
+        "fa_fb_sustained_a": float(-np.expm1(-ts / fa.fallback_sustained)) if fa.fallback_sustained > 0.0 else 0.0,
+        "fa_fb_sustained_level": fa.fallback_sustained_level,
     }
 
 

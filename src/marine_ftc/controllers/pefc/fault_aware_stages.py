@@ -194,7 +194,9 @@ def fallback_supervisor(p, s, e):
     ``hypot(e1, e2)`` exceeds ``fallback_position`` or ``|e3|`` exceeds ``fallback_heading`` --
     the fault-aware model is then not to be trusted: every thruster is re-admitted and the
     identification restarts from healthy -- and ends after ``fallback_hold`` samples with both
-    errors below half their thresholds. Returns True while it runs."""
+    errors below half their thresholds. With ``fa_fb_sustained`` it also starts when the errors,
+    low-passed over ``fallback_sustained`` s, exceed ``fallback_sustained_level`` x the
+    thresholds. Returns True while it runs."""
     n = int(value(p, HP.n))
     pos = value(p, P.fa_fallback_position)
     head = value(p, P.fa_fallback_heading)
@@ -202,8 +204,16 @@ def fallback_supervisor(p, s, e):
     eh = abs(e[2])
     fb = view(s, S.fb_active)
     calm = view(s, S.fb_calm)
+    start = ep > pos or eh > head
+    if flag(p, P.fa_fb_sustained):  # a sustained error starts it too, below the instant thresholds
+        ef = view(s, S.fb_err_f)
+        a = value(p, P.fa_fb_sustained_a)
+        ef[0] += a * (ep - ef[0])
+        ef[1] += a * (eh - ef[1])
+        level = value(p, P.fa_fb_sustained_level)
+        start = start or ef[0] > level * pos or ef[1] > level * head
     if fb[0] == 0.0:
-        if ep > pos or eh > head:
+        if start:
             fb[0] = 1.0
             calm[0] = 0.0
             m_id = n + 3
@@ -224,6 +234,19 @@ def fallback_supervisor(p, s, e):
     else:
         calm[0] = 0.0
     return fb[0] > 0.0
+
+
+@njit(cache=True)
+def update_every_sample(s, law, events):
+    """The trigger bypassed (``fa_fb_every_sample``: while the fallback runs and an error is
+    above half its threshold): every thruster's held virtual input is the law's. Returns the
+    number of updates."""
+    held = view(s, S.theta_held)
+    n = held.shape[0]
+    for i in range(n):
+        held[i] = law[i]
+        events[i] = 1.0
+    return n
 
 
 @njit(cache=True)

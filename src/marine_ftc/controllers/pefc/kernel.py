@@ -34,6 +34,7 @@ from marine_ftc.controllers.pefc.fault_aware_stages import (
     fault_aware_allocation,
     hold_latched_at_zero,
     identify_effectiveness,
+    update_every_sample,
 )
 from marine_ftc.controllers.pefc.layout import PEFC_DIAG, PEFC_PARAMS, PEFC_STATE
 from marine_ftc.controllers.pefc.stages import (
@@ -92,7 +93,10 @@ def pefc_step(p, s, t, x, ref, cmd, diag):
         alloc_status = 3 if fallback else 0
         virtual_input(p, s, tau, law)  # Eq. 44, virtual input (G+)
     events = np.zeros(n)
-    n_ev = event_trigger(p, s, law, events, first)  # Eqs. 47-48
+    if fallback and flag(p, P.fa_fb_every_sample) and value(s, S.fb_calm) == 0.0:  # error still large
+        n_ev = update_every_sample(s, law, events)
+    else:
+        n_ev = event_trigger(p, s, law, events, first)  # Eqs. 47-48
     if identification and not fallback:
         hold_latched_at_zero(s)
     projection(p, s, cmd)  # Eq. 15
