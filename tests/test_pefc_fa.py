@@ -513,7 +513,7 @@ def _first(t, on, after):
 def test_run_190_needs_an_earlier_fallback_start():
     # the heading error passes 0.2 rad at 162.8 s: too late, the pseudo-inverse does not recover
     # it; the same fallback started at 0.1 rad (161.3 s) holds the draw
-    t, on, ep, _ = _fb(_RUN_190, 180.0)
+    t, on, ep, _ = _fb(_RUN_190, 180.0, fallback_heading=0.2)
     assert _first(t, on, 100.0) == pytest.approx(162.8, abs=0.1)
     assert ep[t > 175].max() > 2.0
     t, on, ep, _ = _fb(_RUN_190, 180.0, fallback_heading=0.1)
@@ -521,9 +521,22 @@ def test_run_190_needs_an_earlier_fallback_start():
     assert ep[t > 150].max() < 0.1
 
 
+def test_run_229_is_held_with_the_fallback_from_0_1_rad():
+    # 0.2 rad: the fallback starts at 119.6 s with the position error at 0.55 m and it grows to
+    # 2.6 m (steady RMS 0.79 m); from 0.1 rad (118.7 s) the draw is held (pefc 0.20, aofc 0.18 m)
+    def rms(heading):
+        over = {"simulation.duration": 200.0, "controller.pefc_fa.fault_aware.fallback_heading": heading}
+        res = simulate(_paper(**_RUN_229, **over), controller="pefc-fa", record_scenario=False)
+        assert not res.diverged
+        return res.metrics["rms_position_error_steady"]
+
+    assert rms(0.2) > 0.5
+    assert rms(0.1) < 0.3
+
+
 def test_sustained_error_starts_the_fallback_in_time():
     # fallback_sustained: the errors low-passed over 0.25 s start it at half the thresholds
-    t, on, ep, ds = _fb(_RUN_190, 180.0, fallback_sustained=0.25)
+    t, on, ep, ds = _fb(_RUN_190, 180.0, fallback_heading=0.2, fallback_sustained=0.25)
     start = _first(t, on, 100.0)
     assert 160.0 < start < 162.0
     e3 = np.abs(ds["e3"].values)
@@ -536,10 +549,10 @@ def test_sustained_error_starts_the_fallback_in_time():
 def test_fallback_every_sample_drops_the_held_commands_while_the_error_is_large():
     # run 229: in the fallback (from 119.6 s) the trigger holds T2's and T3's commands for tens
     # of seconds while the position error grows past 2.5 m; updating every sample holds it
-    t, on, ep, _ = _fb(_RUN_229, 165.0)
+    t, on, ep, _ = _fb(_RUN_229, 165.0, fallback_heading=0.2)
     assert _first(t, on, 100.0) == pytest.approx(119.6, abs=0.1)
     assert ep.max() > 2.5
-    t, on2, ep2, ds = _fb(_RUN_229, 165.0, fallback_every_sample=True)
+    t, on2, ep2, ds = _fb(_RUN_229, 165.0, fallback_heading=0.2, fallback_every_sample=True)
     np.testing.assert_array_equal(on2[t < 119.6], on[t < 119.6])  # the same until the fallback
     assert ep2.max() < 2.0
     events = ds["diag_n_events"].values
