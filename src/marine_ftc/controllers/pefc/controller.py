@@ -76,6 +76,10 @@ def _fault_aware_values(fa: FaultAwareConfig, ts: float) -> dict[str, object]:
         "fa_direction": _flag(fa.saturation == "direction"),
         "fa_direction_min": fa.direction_min_scale,
         "fa_direction_samples": float(round(fa.direction_time / ts)),
+        "fa_fb_every_sample": _flag(fa.fallback_every_sample),
+        "fa_fb_sustained": _flag(fa.fallback_sustained > 0.0),
+        "fa_fb_sustained_a": float(-np.expm1(-ts / fa.fallback_sustained)) if fa.fallback_sustained > 0.0 else 0.0,
+        "fa_fb_sustained_level": fa.fallback_sustained_level,
     }
 
 
