@@ -99,8 +99,8 @@ def test_bad_fault_draws_name_the_field(key, value, field):
 def test_new_fault_fields_leave_old_campaigns_and_their_identity_unchanged():
     camp = validate_campaign(tomllib.loads(EXAMPLES["paper-monte-carlo"]))
     # before the fields existed (9a32a3482179c5cf until pefc-fa's issue-10 defaults, which the
-    # resolved base scenario holds)
-    assert camp.identity() == "39bd2d65d03c81bf"
+    # resolved base scenario holds; 39bd2d65d03c81bf until its yaw delta and saturation changed)
+    assert camp.identity() == "cacf0d83b6a0ce35"
     _, _, row = CampaignPlan(camp).parameters(3)
     assert "fault.T1.end" not in row and "feasibility" not in row
 

@@ -117,8 +117,20 @@ def test_rls_recovers_effectiveness_and_bias():
     np.testing.assert_allclose(theta[4:] * 100.0, bias, atol=3.0)
 
 
-def _paper(**over):
+def previous_defaults(d: dict) -> dict:
+    """Set a scenario dict's pefc-fa back to the defaults before the heading-step change
+    (yaw delta halved: 8000 -> 4000 on the paper, scaled alike on the BlueROV2; saturation by
+    priority): the tests that pin a measurement of those defaults (docs/pefc_fa.md) use it."""
+    fa = d["controller"]["pefc_fa"]
+    fa["delta"] = [fa["delta"][0], fa["delta"][1], fa["delta"][2] / 2.0]
+    fa["fault_aware"]["saturation"] = "priority"
+    return d
+
+
+def _paper(previous=False, **over):
     d = builtin_scenario("paper").model_dump(mode="json")
+    if previous:
+        previous_defaults(d)
     for k, v in over.items():
         node = d
         ks = k.split(".")
@@ -187,7 +199,7 @@ _BEFORE_ISSUE_10 = {"thrust_command_total": 50404.91961880467, "thrust_applied_t
 
 
 def test_new_switches_off_is_pefc_fa_before_issue_10():
-    sc = _paper(**{"simulation.duration": 60.0, "controller.pefc_fa.fault_aware.latch_retest": False,
+    sc = _paper(previous=True, **{"simulation.duration": 60.0, "controller.pefc_fa.fault_aware.latch_retest": False,
                    "controller.pefc_fa.fault_aware.fallback": False,
                    "controller.pefc_fa.trigger.m": 1.0,  # the gains before issue 10
                    "controller.pefc_fa.observer.filter_time_constant": 1.0})
@@ -257,7 +269,9 @@ def test_fallback_runs_the_pseudo_inverse_while_the_error_is_large():
 
 def test_random_fault_draw_lost_before_is_held():
     # run 46 of the seed-2024 random-faults campaign (docs/pefc_fa.md): poor contact on T1, T3
-    # stuck 58-102 s, T4 stuck 130-184 s; pefc and aofc hold it, pefc-fa before issue 10 lost it
+    # stuck 58-102 s, T4 stuck 130-184 s; pefc and aofc hold it, pefc-fa before issue 10 lost it,
+    # the re-test and the fallback hold it -- with the previous defaults: today's (direction-keeping
+    # saturation, yaw delta 8000) lose it again (docs/pefc_fa.md, "Held-out draws")
     faults = [
         {"thruster": 1, "start": 51.00038906608778, "kind": "poor_contact", "lo": 0.1066719790468002,
          "hi": 0.8494624821522113, "hold": 1.354847451752905},
@@ -268,10 +282,11 @@ def test_random_fault_draw_lost_before_is_held():
     ]
     over = {"faults": faults, "simulation.seed": 1779819785,
             "disturbance.amplitude": [32.22819976228261] * 3}
-    res = simulate(_paper(**over), controller="pefc-fa")
+    res = simulate(_paper(previous=True, **over), controller="pefc-fa")
     assert not res.diverged
     assert res.metrics["rms_position_error_steady"] < 0.5
-    old = simulate(_paper(**over, **{"controller.pefc_fa.fault_aware.latch_retest": False,
+    assert simulate(_paper(**over), controller="pefc-fa").metrics["rms_position_error_steady"] > 0.5
+    old = simulate(_paper(previous=True, **over, **{"controller.pefc_fa.fault_aware.latch_retest": False,
                                      "controller.pefc_fa.fault_aware.fallback": False}),
                    controller="pefc-fa")
     assert old.metrics["rms_position_error_steady"] > 5.0
@@ -295,7 +310,7 @@ def test_documented_recovered_thruster_draw_before_and_after():
     # docs/pefc_fa.md, run-000023: T2 interrupted 91-126 s then healthy
     sc = load_scenario(_DRAWS / "run-000023.toml")
     after = simulate(sc, controller="pefc-fa").metrics["rms_position_error_steady"]
-    d = sc.model_dump(mode="json")
+    d = previous_defaults(sc.model_dump(mode="json"))
     for section, keys in _BEFORE_KEYS.items():
         d["controller"]["pefc_fa"][section].update(keys)
     before = simulate(validate_scenario(d), controller="pefc-fa").metrics["rms_position_error_steady"]
@@ -316,7 +331,7 @@ def test_bad_issue_10_keys_name_their_field(key, value):
 # --- issue 11: identification under thruster lag and noisy estimates ----------------------
 
 def _rov(**over):
-    d = builtin_scenario("bluerov2").model_dump(mode="json")  # T200: 0.1 s lag
+    d = previous_defaults(builtin_scenario("bluerov2").model_dump(mode="json"))  # T200: 0.1 s lag
     d["faults"] = d["faults"][:2]  # T1 poor contact, T2 at 0.5 (T3's stuck starts at 40 s)
     over = {"simulation.duration": 12.0, "controller.pefc_fa.observer.filter_time_constant": 1.0,
             **over}
@@ -376,7 +391,7 @@ _ISSUE_10 = {"thrust_applied_total": 26608.118738875703, "thrust_command_total":
 
 
 def test_issue_11_switches_off_is_pefc_fa_of_issue_10():
-    res = simulate(_paper(**{"simulation.duration": 50.0}), controller="pefc-fa")
+    res = simulate(_paper(previous=True, **{"simulation.duration": 50.0}), controller="pefc-fa")
     for k, v in _ISSUE_10.items():
         assert res.metrics[k] == pytest.approx(v, rel=1e-9), k
 
@@ -471,7 +486,7 @@ def test_lagged_retuned_paper_is_held_with_the_lag_aware_identification():
     following the kinematic lag (0.2 s regressor lag and regression filter) it holds."""
     res = {}
     for follow in (False, True):
-        sc = _paper(**{**_LAGGED, "simulation.duration": 70.0, _FOLLOW: follow})
+        sc = _paper(previous=True, **{**_LAGGED, "simulation.duration": 70.0, _FOLLOW: follow})
         ds = simulate(sc, controller="pefc-fa").dataset
         t = ds["time"].values
         e = np.hypot(ds["e1"].values, ds["e2"].values)[t > 60.0]
@@ -484,6 +499,7 @@ def test_lagged_retuned_paper_is_held_with_the_lag_aware_identification():
 
 #: draws 190 and 229 of the seed-2 random-faults campaign (docs/pefc_fa.md, "Held-out draws"):
 #: infeasible, held by pefc and aofc, lost by pefc-fa with the fallback's 0.2 rad threshold
+#: (measured with the previous defaults, which these tests set)
 _RUN_190 = {"simulation.seed": 3461943319, "disturbance.amplitude": [58.57568747480437] * 3, "faults": [
     {"kind": "poor_contact", "thruster": 1, "start": 142.29401632561738, "lo": 0.051308566277703305,
      "hi": 0.2558327328247779, "hold": 0.6021251389820178},
@@ -498,7 +514,7 @@ _RUN_229 = {"simulation.seed": 2180553164, "disturbance.amplitude": [38.52902198
 
 def _fb(draw, duration, **fa):
     over = {f"controller.pefc_fa.fault_aware.{k}": v for k, v in fa.items()}
-    res = simulate(_paper(**draw, **{"simulation.duration": duration}, **over), controller="pefc-fa",
+    res = simulate(_paper(previous=True, **draw, **{"simulation.duration": duration}, **over), controller="pefc-fa",
                    record_scenario=False)
     ds = res.dataset
     t = ds["time"].values
@@ -526,7 +542,7 @@ def test_run_229_is_held_with_the_fallback_from_0_1_rad():
     # 2.6 m (steady RMS 0.79 m); from 0.1 rad (118.7 s) the draw is held (pefc 0.20, aofc 0.18 m)
     def rms(heading):
         over = {"simulation.duration": 200.0, "controller.pefc_fa.fault_aware.fallback_heading": heading}
-        res = simulate(_paper(**_RUN_229, **over), controller="pefc-fa", record_scenario=False)
+        res = simulate(_paper(previous=True, **_RUN_229, **over), controller="pefc-fa", record_scenario=False)
         assert not res.diverged
         return res.metrics["rms_position_error_steady"]
 

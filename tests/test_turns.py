@@ -71,11 +71,12 @@ def test_aofc_recovers_the_step_within_a_few_times_the_bound(turn):
     assert ratio["pefc-fa"] > ratio["aofc"]  # the gap of docs/pefc_fa.md, "Heading"
 
 
-def test_transient_stiffness_speeds_the_recovery_and_is_nothing_inside_its_band(turn):
-    sc, runs = turn
-    base = heading_step_bound(sc, runs["pefc-fa"], 53.0).ise_run
-    stiff = _paper(**{"simulation.duration": 58.0, "faults": [],
-                      "controller.pefc_fa.transient_delta": [0.0, 0.0, 50000.0]})
+def test_transient_stiffness_speeds_the_recovery_and_is_nothing_inside_its_band():
+    slow = {"simulation.duration": 58.0, "faults": [], "controller.pefc_fa.delta": [3000.0, 2500.0, 4000.0],
+            "controller.pefc_fa.fault_aware.saturation": "priority"}  # the yaw loop before the change
+    sc = _paper(**slow)
+    base = heading_step_bound(sc, simulate(sc, "pefc-fa", record_scenario=False).dataset, 53.0).ise_run
+    stiff = _paper(**slow, **{"controller.pefc_fa.transient_delta": [0.0, 0.0, 50000.0]})
     ds = simulate(stiff, "pefc-fa", record_scenario=False).dataset
     assert heading_step_bound(stiff, ds, 53.0).ise_run < 0.8 * base
     short = {"simulation.duration": 5.0, "simulation.transient": 1.0, "faults": []}

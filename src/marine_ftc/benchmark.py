@@ -52,7 +52,7 @@ from marine_ftc.report.html import Figure, Section, write_html
 from marine_ftc.scenario import builtin_scenario
 
 #: the suite's version: bump it with any change of what follows (parts, draws, thresholds)
-SUITE_VERSION = "2"  # 2: pefc-fa's defaults of issue 10 (the base scenario holds them)
+SUITE_VERSION = "3"  # 2: pefc-fa's defaults of issue 10; 3: its yaw delta and direction-keeping saturation
 #: controllers every scorecard carries, beside the ones named
 REFERENCE_CONTROLLERS = ("pefc", "aofc")
 DEFAULT_DRAWS = 50
@@ -64,9 +64,9 @@ PARTS = (*SCENARIOS, RANDOM_FAULTS)
 #: the identity (:meth:`Campaign.identity`) of every part of this suite version; a test holds
 #: them, so a change of a built-in scenario or of the random-fault example bumps the version
 SUITE_IDENTITIES = {
-    "paper": "9857fc2588e499b2",
-    "paper-slow-contact": "86207ea8312933d0",
-    RANDOM_FAULTS: "78a3fcad63e0aa08",
+    "paper": "5b93516dc133650e",
+    "paper-slow-contact": "f4e845effce56378",
+    RANDOM_FAULTS: "8832861876904b1b",
 }
 #: the metrics the card reports (median over bounded runs for the random faults)
 CARD_METRICS = (

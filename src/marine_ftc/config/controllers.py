@@ -374,16 +374,17 @@ def printed_config(cfg: PEFCConfig) -> PEFCConfig:
 
 def pefc_fa_defaults() -> PEFCConfig:
     """PEFC-FA's defaults: PEFC's, with every fault-aware part on, the paper's zeta_hat term off
-    (the allocation carries the faults), a quarter of the paper's delta, the trigger's absolute
-    threshold 0.5 and a 0.05 s compensation filter (docs/pefc_fa.md)."""
+    (the allocation carries the faults), a quarter of the paper's surge and sway delta and half
+    its yaw delta, the trigger's absolute threshold 0.5, a 0.05 s compensation filter and an
+    infeasible demand met in its own direction (docs/pefc_fa.md)."""
     return PEFCConfig(
-        delta=(3000.0, 2500.0, 4000.0),
+        delta=(3000.0, 2500.0, 8000.0),
         trigger=TriggerConfig(d=0.5, m=0.5),
         observer=ObserverConfig(filter_time_constant=0.05),
         fault_compensation=False,
         fault_aware=FaultAwareConfig(identification=True, allocation=True, dead_latch=True,
                                      observer_uses_identified=True, latch_retest=True,
-                                     fallback=True))
+                                     fallback=True, saturation="direction"))
 
 
 # ----------------------------------------------------------------------------- the section
