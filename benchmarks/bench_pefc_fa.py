@@ -35,15 +35,21 @@ ABLATION = (
     ("pseudo-inverse fallback off", {"fault_aware.fallback": False}),
     ("compensation filter 1 s (before issue 10)", {"observer.filter_time_constant": 1.0}),
     ("trigger m = 1 (before issue 10)", {"trigger.m": 1.0}),
-    ("PEFC-FA before issue 10 (all four off)", {"fault_aware.latch_retest": False, "fault_aware.fallback": False,
-                                                "observer.filter_time_constant": 1.0, "trigger.m": 1.0}),
+    ("PEFC-FA before issue 10 (all six off)", {"fault_aware.latch_retest": False, "fault_aware.fallback": False,
+                                               "observer.filter_time_constant": 1.0, "trigger.m": 1.0,
+                                               "delta": [3000.0, 2500.0, 4000.0],
+                                               "fault_aware.saturation": "priority"}),
     # issue 11 (off by default): the filtered regression and its thruster-lag model switched on
     ("filtered regression 0.5 s (issue 11, on)", {"fault_aware.regression_filter": 0.5}),
     ("filtered regression 0.5 s + lag model 0.1 s (on)", {"fault_aware.regression_filter": 0.5,
                                                           "fault_aware.thruster_lag": 0.1}),
     ("compensation filter 0.5 s (holds the BlueROV2)", {"observer.filter_time_constant": 0.5}),
-    # heading steps (off by default; docs/pefc_fa.md, "Heading")
-    ("saturation = direction (on)", {"fault_aware.saturation": "direction"}),
+    # heading steps (docs/pefc_fa.md, "Heading"): the two defaults changed there, undone, and
+    # the transient stiffness (off by default) on
+    ("saturation by priority (before the heading change)", {"fault_aware.saturation": "priority"}),
+    ("yaw delta 4000 (before the heading change)", {"delta": [3000.0, 2500.0, 4000.0]}),
+    ("both (the defaults before the heading change)", {"fault_aware.saturation": "priority",
+                                                       "delta": [3000.0, 2500.0, 4000.0]}),
     ("transient_delta_3 = 50000 (on)", {"transient_delta": [0.0, 0.0, 50000.0]}),
     ("delta_3 = 55000 + saturation = direction (on)", {"delta": [3000.0, 2500.0, 55000.0],
                                                        "fault_aware.saturation": "direction"}),
