@@ -319,7 +319,10 @@ def test_documented_recovered_thruster_draw_before_and_after():
 
 
 @pytest.mark.parametrize("key, value", [("retest_period", 0.0), ("fallback_position", -1.0),
-                                        ("fallback_heading", 0.0), ("fallback_hold", 0.0)])
+                                        ("fallback_heading", 0.0), ("fallback_hold", 0.0),
+                                        ("fallback_sustained", -0.1), ("fallback_sustained_level", 0.0),
+                                        ("fallback_sustained_level", 1.5), ("direction_time", -1.0),
+                                        ("direction_min_scale", 1.5), ("saturation", "both")])
 def test_bad_issue_10_keys_name_their_field(key, value):
     d = builtin_scenario("paper").model_dump(mode="json")
     d["controller"]["pefc_fa"]["fault_aware"][key] = value
@@ -585,12 +588,3 @@ def test_fallback_switches_off_change_nothing():
     for a, b in zip(base[:3], off[:3], strict=True):
         np.testing.assert_array_equal(a, b)
 
-
-@pytest.mark.parametrize("key, value", [("fallback_sustained", -0.1), ("fallback_sustained_level", 0.0),
-                                        ("fallback_sustained_level", 1.5)])
-def test_bad_fallback_keys_name_their_field(key, value):
-    d = builtin_scenario("paper").model_dump(mode="json")
-    d["controller"]["pefc_fa"]["fault_aware"][key] = value
-    with pytest.raises(ConfigError) as exc:
-        validate_scenario(d)
-    assert exc.value.lines[0].startswith(f"controller.pefc_fa.fault_aware.{key}:"), exc.value.lines
