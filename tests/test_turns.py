@@ -157,3 +157,37 @@ def test_far_outside_the_attainable_set_the_priority_order_takes_over():
             np.testing.assert_allclose(got, s * tau, atol=1e-3)
         else:
             np.testing.assert_array_equal(by_dir, by_prio)
+
+
+def test_direction_time_hands_a_lasting_shortfall_to_the_priority_order():
+    """The allocation stage keeps the demand's direction for direction_time s of infeasible
+    samples in a row, then meets it by priority (surge kept) until a feasible sample resets it."""
+    from marine_ftc.config.controllers import pefc_fa_defaults
+    from marine_ftc.controllers.pefc import build_pefc_fa
+    from marine_ftc.controllers.pefc.fault_aware_stages import fault_aware_allocation
+    from marine_ftc.controllers.pefc.layout import PEFC_STATE
+    from marine_ftc.controllers.projection import log_projection
+    from marine_ftc.scenario import control_context
+
+    ctx = control_context(builtin_scenario("paper"))
+    base = pefc_fa_defaults()
+    cfg = base.model_copy(update={"fault_aware": base.fault_aware.model_copy(update={"direction_time": 0.03})})
+    ctrl = build_pefc_fa(cfg, ctx)
+    p, s = ctrl.params, ctrl.initial_state()
+    zeta = np.ones(4)
+    big = np.array([1500.0, 1500.0, 1500.0])  # outside what the four thrusters give
+    law = np.zeros(4)
+
+    def force(law):
+        return PAPER_G @ np.array([log_projection(v, 1000.0) for v in law])
+
+    kept = []
+    for _ in range(5):
+        assert fault_aware_allocation(p, s, zeta, big, law) == 1
+        f = force(law)
+        kept.append(bool(np.allclose(f / (f @ big / (big @ big)), big, rtol=1e-6)))
+    assert kept == [True, True, True, False, False]  # 3 samples = 0.03 s, then priority
+    assert force(law)[0] == pytest.approx(1500.0, abs=1e-6)  # surge kept first
+    assert PEFC_STATE.unpack(s)["sat_run"][0] == 5.0
+    assert fault_aware_allocation(p, s, zeta, np.array([100.0, 0.0, 0.0]), law) == 0
+    assert PEFC_STATE.unpack(s)["sat_run"][0] == 0.0  # a feasible sample resets it

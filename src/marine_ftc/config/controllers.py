@@ -323,7 +323,7 @@ class PEFCConfig(_RenamedKeys):
     transient_delta: tuple[float, float, float] = Field(
         default=(0.0, 0.0, 0.0),
         description="N s/m, N s/m, N m s: extra force gain on the part of |Y_e| beyond "
-        "transient_band (0: off; docs/pefc_fa.md, 'Turns')")
+        "transient_band (0: off; docs/pefc_fa.md, 'Heading')")
     transient_band: tuple[float, float, float] = Field(
         default=(0.05, 0.05, 0.01),
         description="m/s, m/s, rad/s: velocity error below which only delta acts")
