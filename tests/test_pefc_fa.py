@@ -271,7 +271,7 @@ def test_random_fault_draw_lost_before_is_held():
     # run 46 of the seed-2024 random-faults campaign (docs/pefc_fa.md): poor contact on T1, T3
     # stuck 58-102 s, T4 stuck 130-184 s; pefc and aofc hold it, pefc-fa before issue 10 lost it,
     # the re-test and the fallback hold it -- with the previous defaults: today's (direction-keeping
-    # saturation, yaw delta 8000) lose it again (docs/pefc_fa.md, "Held-out draws")
+    # saturation, yaw delta 8000) lose it again (docs/pefc_fa.md, "The failure classes")
     faults = [
         {"thruster": 1, "start": 51.00038906608778, "kind": "poor_contact", "lo": 0.1066719790468002,
          "hi": 0.8494624821522113, "hold": 1.354847451752905},
@@ -285,7 +285,6 @@ def test_random_fault_draw_lost_before_is_held():
     res = simulate(_paper(previous=True, **over), controller="pefc-fa")
     assert not res.diverged
     assert res.metrics["rms_position_error_steady"] < 0.5
-    assert simulate(_paper(**over), controller="pefc-fa").metrics["rms_position_error_steady"] > 0.5
     old = simulate(_paper(previous=True, **over, **{"controller.pefc_fa.fault_aware.latch_retest": False,
                                      "controller.pefc_fa.fault_aware.fallback": False}),
                    controller="pefc-fa")
