@@ -31,7 +31,7 @@ import tomllib
 
 import numpy as np
 
-from marine_ftc.campaign import EXAMPLES
+from marine_ftc.campaign import EXAMPLES, set_path
 from marine_ftc.campaign.feasibility import feasibility_class
 from marine_ftc.campaign.load import validate_campaign
 from marine_ftc.campaign.plan import CampaignPlan
@@ -49,11 +49,7 @@ def _with(scenario, controller: str, sets: dict[str, object]):
         return scenario
     d = scenario.model_dump(mode="json")
     for key, value in sets.items():
-        node = d["controller"][_SECTION[controller]]
-        *parents, leaf = key.split(".")
-        for k in parents:
-            node = node[k]
-        node[leaf] = value
+        set_path(d, f"controller.{_SECTION[controller]}.{key}", value)
     return validate_scenario(d)
 
 

@@ -8,6 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.optimize import linprog
 
+from marine_ftc.campaign import set_path
 from marine_ftc.config.controllers import pefc_fa_defaults
 from marine_ftc.config.loading import load_scenario
 from marine_ftc.controllers.allocation import allocate_fault_aware, solve_min_l1
@@ -132,11 +133,7 @@ def _paper(previous=False, **over):
     if previous:
         previous_defaults(d)
     for k, v in over.items():
-        node = d
-        ks = k.split(".")
-        for kk in ks[:-1]:
-            node = node[kk]
-        node[ks[-1]] = v
+        set_path(d, k, v)
     return validate_scenario(d)
 
 
@@ -338,11 +335,7 @@ def _rov(**over):
     over = {"simulation.duration": 12.0, "controller.pefc_fa.observer.filter_time_constant": 1.0,
             **over}
     for k, v in over.items():
-        node = d
-        ks = k.split(".")
-        for kk in ks[:-1]:
-            node = node[kk]
-        node[ks[-1]] = v
+        set_path(d, k, v)
     return validate_scenario(d)
 
 

@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 from scipy.optimize import linprog
 from support import assert_check_and_run_refuse
 
+from marine_ftc.campaign import set_path
 from marine_ftc.config.toml_io import to_toml
 from marine_ftc.controllers.allocation import allocate_fault_aware
 from marine_ftc.lower_bound import heading_step_bound, reference_heading_steps
@@ -25,11 +26,7 @@ JUMP = math.atan(0.75) - math.atan(2.0 / 3.0)  # arc slope 6/8 against the line'
 def _paper(**over):
     d = builtin_scenario("paper").model_dump(mode="json")
     for k, v in over.items():
-        node = d
-        *parents, leaf = k.split(".")
-        for kk in parents:
-            node = node[kk]
-        node[leaf] = v
+        set_path(d, k, v)
     return validate_scenario(d)
 
 
