@@ -5,6 +5,7 @@ Short scenarios (10 s of the paper's trajectory) and the baseline controller kee
 
 from __future__ import annotations
 
+import copy
 import json
 import os
 import signal
@@ -545,3 +546,17 @@ def test_a_renamed_gain_key_in_a_campaign_path_still_works_with_a_warning():
         assert current_path("controller.pefc.psi[2]") == "controller.pefc.fault_leakage[2]"
     assert current_path("controller.aofc.adaptation_rate") == "controller.aofc.adaptation_rate"
     assert current_path("vehicle.initial_state.psi") == "vehicle.initial_state.psi"
+
+
+def test_validate_campaigns_names_the_part_a_problem_comes_from():
+    from marine_ftc.campaign import EXAMPLES, validate_campaigns
+
+    good = tomllib.loads(EXAMPLES["paper-monte-carlo"])
+    bad = copy.deepcopy(good)
+    bad["runs"] = 0
+    camps = validate_campaigns({"a": good, "b": good})
+    assert list(camps) == ["a", "b"] and camps["a"].identity() == camps["b"].identity()
+    with pytest.raises(ConfigError) as exc:
+        validate_campaigns({"a": good, "b": bad})
+    assert exc.value.lines and all(ln.startswith("b: ") for ln in exc.value.lines), exc.value.lines
+    assert good == tomllib.loads(EXAMPLES["paper-monte-carlo"])  # each left as given

@@ -18,7 +18,6 @@ draw, stored in ``DIR/<part>/bounds.parquet``).  The result is ``DIR/scorecard.j
 
 from __future__ import annotations
 
-import copy
 import hashlib
 import json
 import math
@@ -37,7 +36,7 @@ from marine_ftc.campaign import (
     CampaignPlan,
     run_campaign,
     survived,
-    validate_campaign,
+    validate_campaigns,
     wilson_interval,
     write_report,
 )
@@ -208,13 +207,7 @@ def run_benchmark(controllers: list[str], out: str | Path = "out/benchmark", *,
         raise ConfigError("--workers", "must be >= 0")
     out = Path(out)
     t0 = time.perf_counter()
-    datas = suite_campaigns(controllers, draws, duration)
-    camps = {}
-    for part, data in datas.items():
-        try:
-            camps[part] = validate_campaign(copy.deepcopy(data))
-        except ConfigError as exc:
-            raise ConfigError.from_lines([f"{part}: {ln}" for ln in exc.lines]) from None
+    camps = validate_campaigns(suite_campaigns(controllers, draws, duration))
     manifest = {"suite_version": SUITE_VERSION, "duration_override": duration,
                 "marine_ftc_version": __version__, "draws": draws,
                 "controllers": [c.key for c in camps[RANDOM_FAULTS].controllers]}

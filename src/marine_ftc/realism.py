@@ -39,7 +39,7 @@ import numpy as np
 import pandas as pd
 
 from marine_ftc._version import __version__
-from marine_ftc.campaign import run_campaign, validate_campaign, wilson_interval, write_report
+from marine_ftc.campaign import run_campaign, validate_campaigns, wilson_interval, write_report
 from marine_ftc.campaign.store import _atomic_text
 from marine_ftc.config.builtins import builtin_scenario
 from marine_ftc.config.loading import load_scenario
@@ -169,14 +169,8 @@ def run_study(controllers: list[str] | None = None, out: str | Path = "out/reali
     if "perfect" not in conds:
         conds.insert(0, "perfect")  # every figure is shown beside it
     t0 = time.perf_counter()
-    datas = study_campaigns(controllers, base, seeds, conds, duration)
+    camps = validate_campaigns(study_campaigns(controllers, base, seeds, conds, duration))
     base_name = _base(base)[0].name
-    camps = {}
-    for cond, data in datas.items():
-        try:
-            camps[cond] = validate_campaign(copy.deepcopy(data))
-        except ConfigError as exc:
-            raise ConfigError.from_lines([f"{cond}: {ln}" for ln in exc.lines]) from None
     out = Path(out)
     res = RealismOutcome(out=out)
     tables = {}

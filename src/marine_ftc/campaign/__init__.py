@@ -8,7 +8,7 @@ The modules, from the file to the report:
   and controller names; ``example.toml``, the commented example (:data:`EXAMPLE`);
 - :mod:`~marine_ftc.campaign.plan`: :class:`CampaignPlan`, the runs by index (seeds, draws,
   fault draws) and the check that they make valid scenarios for every controller;
-- :mod:`~marine_ftc.campaign.load`: :func:`validate_campaign`, :func:`load_campaign`;
+- :mod:`~marine_ftc.campaign.load`: :func:`validate_campaign`, :func:`validate_campaigns`, :func:`load_campaign`;
 - :mod:`~marine_ftc.campaign.worker`: what a worker does (:func:`run_pairs`, warm-up);
 - :mod:`~marine_ftc.campaign.store`: the run table on disk (:class:`RunStore`);
 - :mod:`~marine_ftc.campaign.executors`: this process, a process pool, a Dask cluster;
@@ -25,7 +25,7 @@ from marine_ftc.campaign.executors import (
     SerialExecutor,
     make_chunks,
 )
-from marine_ftc.campaign.load import load_campaign, validate_campaign
+from marine_ftc.campaign.load import load_campaign, validate_campaign, validate_campaigns
 from marine_ftc.campaign.paths import parse_path, set_path
 from marine_ftc.campaign.plan import (
     SEVERITY_BINS,
@@ -111,6 +111,7 @@ __all__ = [
     "summary_markdown",
     "survived",
     "validate_campaign",
+    "validate_campaigns",
     "warm_up",
     "warm_up_kernels",
     "wilson_interval",

@@ -7,6 +7,7 @@ make valid scenarios for every controller (:meth:`~marine_ftc.campaign.plan.Camp
 
 from __future__ import annotations
 
+import copy
 from pathlib import Path
 
 from pydantic import ValidationError
@@ -31,6 +32,19 @@ def validate_campaign(data: dict, root: Path | None = None) -> Campaign:
     camp = camp.model_copy(update={"base": resolve_base(camp.base, root)})
     CampaignPlan(camp).check()
     return camp
+
+
+def validate_campaigns(datas: dict[str, dict]) -> dict[str, Campaign]:
+    """Validate several named campaign dicts (the parts of a suite or a study; each left as
+    given).  A problem is raised as one :class:`ConfigError` whose lines start with the part's
+    name."""
+    camps = {}
+    for name, data in datas.items():
+        try:
+            camps[name] = validate_campaign(copy.deepcopy(data))
+        except ConfigError as exc:
+            raise ConfigError.from_lines([f"{name}: {ln}" for ln in exc.lines]) from None
+    return camps
 
 
 def load_campaign(path: str | Path, runs: int | None = None) -> Campaign:
