@@ -8,7 +8,7 @@ from typing import Annotated
 
 import typer
 
-from marine_ftc.cli_common import fail
+from marine_ftc.cli_common import ProgressOption, WorkersOption, fail
 from marine_ftc.errors import MarineFTCError
 
 
@@ -49,11 +49,8 @@ def benchmark_cmd(
     ] = None,
     out: Annotated[Path, typer.Option(help="output directory")] = Path("out/benchmark"),
     draws: Annotated[int, typer.Option(help="draws of the random-fault campaign")] = 50,
-    workers: Annotated[
-        int | None,
-        typer.Option(help="local worker processes (default: all cores; 0: in this process)"),
-    ] = None,
-    progress: Annotated[bool, typer.Option(help="show a progress bar")] = True,
+    workers: WorkersOption = None,
+    progress: ProgressOption = True,
 ) -> None:
     """Score controllers on the fixed, versioned suite (paper, paper-slow-contact, the
     random-fault campaign): DIR/scorecard.md and DIR/scorecard.json. Resumable: rerun the same
@@ -87,11 +84,8 @@ def realism_cmd(
                      "thruster-lag repair); perfect is always run", show_default=False),
     ] = None,
     out: Annotated[Path, typer.Option(help="output directory")] = Path("out/realism"),
-    workers: Annotated[
-        int | None,
-        typer.Option(help="local worker processes (default: all cores; 0: in this process)"),
-    ] = None,
-    progress: Annotated[bool, typer.Option(help="show a progress bar")] = True,
+    workers: WorkersOption = None,
+    progress: ProgressOption = True,
 ) -> None:
     """How much of each controller's performance survives imperfect information: the scenario
     under model error, sensors + EKF, thruster lag and rate limit, and all at once, each beside

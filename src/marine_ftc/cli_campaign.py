@@ -15,7 +15,7 @@ from typing import Annotated
 import typer
 from typer.core import TyperGroup
 
-from marine_ftc.cli_common import fail
+from marine_ftc.cli_common import ProgressOption, WorkersOption, fail
 from marine_ftc.errors import MarineFTCError
 
 
@@ -49,10 +49,7 @@ def run_cmd(
     out: Annotated[
         Path | None, typer.Option(help="output directory (default: out/<campaign name>)")
     ] = None,
-    workers: Annotated[
-        int | None,
-        typer.Option(help="local worker processes (default: all cores; 0: in this process)"),
-    ] = None,
+    workers: WorkersOption = None,
     scheduler: Annotated[
         str | None, typer.Option(help="Dask scheduler address, e.g. tcp://host:8786")
     ] = None,
@@ -63,7 +60,7 @@ def run_cmd(
     runs: Annotated[
         int | None, typer.Option(help="override the number of Monte Carlo draws")
     ] = None,
-    progress: Annotated[bool, typer.Option(help="show a progress bar")] = True,
+    progress: ProgressOption = True,
 ) -> None:
     """Run a campaign: DIR/runs.parquet (one row per run and controller), DIR/summary.json,
     DIR/summary.md and plots."""

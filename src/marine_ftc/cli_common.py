@@ -6,10 +6,16 @@ import atexit
 import os
 import sys
 import threading
+from typing import Annotated
 
 import typer
 
 from marine_ftc.errors import MarineFTCError
+
+#: the options every command that runs a campaign takes (campaign, benchmark, realism)
+WorkersOption = Annotated[
+    int | None, typer.Option(help="local worker processes (default: all cores; 0: in this process)")]
+ProgressOption = Annotated[bool, typer.Option(help="show a progress bar")]
 
 
 def fail(exc: MarineFTCError) -> None:
