@@ -15,6 +15,8 @@ over draws):
   thrusters can reach from the run's own state at each step, surge and sway ignored);
 - the steady RMS heading error, and the RMS it would have with exactly the bound in the step
   windows and no error elsewhere (a floor no controller goes below);
+- the steady RMS heading outside those windows, and the share of the steady squared position
+  error that falls inside them;
 - with ``aofc`` among the controllers, each one's command paired against AOFC's total: over the
   run, in the step windows, and what it would be with AOFC's command in the windows and its
   own elsewhere (the price of recovering the steps as AOFC does).
@@ -69,8 +71,12 @@ def step_figures(scenario, controller: str, sets: dict[str, object]) -> list[flo
     for tk in steps:
         near |= (t > tk) & (t <= tk + WINDOW)
     cmd = np.abs(ds["command"].values).sum(axis=1) * ts
+    e3 = ds["e3"].values
+    pos2 = ds["e1"].values ** 2 + ds["e2"].values ** 2
+    off = steady & ~near
     return [run / total, run / bound, np.sqrt(total / span), np.sqrt(bound / span),
-            float(cmd[near].sum()), float(cmd[~near].sum())]
+            float(cmd[near].sum()), float(cmd[~near].sum()),
+            float(np.sqrt(np.mean(e3[off] ** 2))), float(pos2[steady & near].sum() / pos2[steady].sum())]
 
 
 def feasible_draws(seed: int, draws: int):
@@ -108,12 +114,13 @@ def main() -> None:
     if a.draws > 0:
         cases.append((f"random faults, seed {a.seed}, {a.draws} feasible draws (medians)",
                       [sc for _, sc in feasible_draws(a.seed, a.draws)]))
-    paired = []
+    paired, outside = [], []
     for label, scenarios in cases:
         figs = {c: np.array([step_figures(sc, c, sets.get(c, {})) for sc in scenarios]) for c in ctrls}
         for c in ctrls:
             f = np.median(figs[c], axis=0)
             print(f"| {label} | {_label(c, sets)} | {f[0]:.3f} | {f[1]:.2f} | {f[2]:.5f} | {f[3]:.5f} |")
+            outside.append((label, _label(c, sets), f[6], f[7]))
         if "aofc" in figs:
             ao = figs["aofc"]
             ao_total = ao[:, 4] + ao[:, 5]
@@ -121,6 +128,12 @@ def main() -> None:
                 f = figs[c]
                 paired.append((label, _label(c, sets), np.median((f[:, 4] + f[:, 5]) / ao_total),
                                np.median(f[:, 4] / ao_total), np.median((f[:, 5] + ao[:, 4]) / ao_total)))
+    print("\nOutside the step windows, and the position error in them (medians):\n")
+    print("| case | controller | steady RMS heading outside the windows (rad) "
+          "| share of steady e1^2 + e2^2 in the windows |")
+    print("|---|---|---|---|")
+    for row in outside:
+        print(f"| {row[0]} | {row[1]} | {row[2]:.5f} | {row[3]:.3f} |")
     if paired:
         print("\nCommand (integral of |saturated command|), paired medians over AOFC's total:\n")
         print("| case | controller | whole run | in the step windows | outside them + AOFC's in them |")
