@@ -4,13 +4,16 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import tomlkit
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.optimize import linprog
+from support import assert_check_and_run_refuse
 
 from marine_ftc.campaign import set_path
 from marine_ftc.config.controllers import pefc_fa_defaults
 from marine_ftc.config.loading import load_scenario
+from marine_ftc.config.toml_io import to_toml
 from marine_ftc.controllers.allocation import allocate_fault_aware, solve_min_l1
 from marine_ftc.controllers.fault_aware import rls_update
 from marine_ftc.errors import ConfigError
@@ -580,3 +583,34 @@ def test_fallback_switches_off_change_nothing():
     for a, b in zip(base[:3], off[:3], strict=True):
         np.testing.assert_array_equal(a, b)
 
+
+
+def test_fallback_delta_is_the_control_laws_gain_while_the_fallback_runs():
+    # a threshold no error stays below: the fallback runs from the first sample to the end, so
+    # fallback_delta = X must give bit for bit the run with delta = X; outside it delta acts
+    always = {"simulation.duration": 45.0, "controller.pefc_fa.fault_aware.fallback_position": 1e-9,
+              "controller.pefc_fa.fault_aware.fallback_hold": 100.0}
+    gains = [9000.0, 7000.0, 20000.0]
+    a = simulate(_paper(**always, **{"controller.pefc_fa.fault_aware.fallback_delta": gains}),
+                 controller="pefc-fa", record_scenario=False).dataset
+    b = simulate(_paper(**always, **{"controller.pefc_fa.delta": gains}), controller="pefc-fa",
+                 record_scenario=False).dataset
+    assert np.all(a["diag_allocation_status"].values == 3)
+    for name in ("e1", "e2", "e3", "command_raw"):
+        np.testing.assert_array_equal(a[name].values, b[name].values)
+    c = simulate(_paper(**always), controller="pefc-fa", record_scenario=False).dataset
+    assert not np.array_equal(a["e3"].values, c["e3"].values)
+    # without a fallback the key changes nothing
+    short = {"simulation.duration": 45.0}
+    d = simulate(_paper(**short, **{"controller.pefc_fa.fault_aware.fallback_delta": gains}),
+                 controller="pefc-fa", record_scenario=False).dataset
+    e = simulate(_paper(**short), controller="pefc-fa", record_scenario=False).dataset
+    np.testing.assert_array_equal(d["e3"].values, e["e3"].values)
+
+
+def test_negative_fallback_delta_is_refused_by_check_and_run_alike(tmp_path):
+    d = tomlkit.parse(to_toml(builtin_scenario("calm"))).unwrap()
+    d["simulation"].update(duration=2.0, transient=0.0)
+    d["controller"]["pefc_fa"]["fault_aware"]["fallback_delta"] = [1.0, 1.0, -1.0]
+    d["controller"]["name"] = "pefc-fa"
+    assert_check_and_run_refuse(tmp_path, d, "controller.pefc_fa.fault_aware.fallback_delta[2]")

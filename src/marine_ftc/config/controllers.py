@@ -303,6 +303,10 @@ class FaultAwareConfig(BaseModel):
     fallback_sustained_level: float = Field(
         default=0.5, gt=0, le=1,
         description="share of fallback_position / fallback_heading at which the low-passed errors start it")
+    fallback_delta: tuple[float, float, float] = Field(
+        default=(0.0, 0.0, 0.0),
+        description="N s/m, N s/m, N m s: the force gains of Eq. 44 while the fallback runs, per axis "
+        "(0: the controller's own delta)")
     regression_filter: float = Field(
         default=0.0, ge=0,
         description="s, low-pass applied to both sides of the identification's regression (0: one-sample differences)")
@@ -358,6 +362,9 @@ class PEFCConfig(_RenamedKeys):
                 out.append((f"transient_delta[{j}]", f"must be >= 0 (got {g})"))
             if b <= 0:
                 out.append((f"transient_band[{j}]", f"must be > 0 (got {b})"))
+        for j, g in enumerate(self.fault_aware.fallback_delta):
+            if g < 0:
+                out.append((f"fault_aware.fallback_delta[{j}]", f"must be >= 0 (got {g})"))
         if len(set(self.fault_aware.priority)) != 3:
             out.append(("fault_aware.priority", "must name surge, sway and yaw once each"))
         return out

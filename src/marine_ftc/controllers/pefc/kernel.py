@@ -85,7 +85,7 @@ def pefc_step(p, s, t, x, ref, cmd, diag):
     phi = mlp_update(p, s, x, ye)  # Eqs. 40, 46
     fault_factors(p, s, ye)  # Eq. 45
     tau = np.zeros(3)
-    control_law(p, s, kin, phi, tau)  # Eq. 44, force
+    control_law(p, s, kin, phi, tau, fallback)  # Eq. 44, force
     law = np.zeros(n)
     if flag(p, P.fa_allocation) and not fallback:
         alloc_status = fault_aware_allocation(p, s, zeta_eff, tau, law)

@@ -119,18 +119,20 @@ def fault_factors(p, s, ye):
 
 
 @njit(cache=True, inline="always")
-def control_law(p, s, kin, phi, tau):
+def control_law(p, s, kin, phi, tau, fallback=False):
     """Control law, force part of Eq. 44: ``tau`` (3) from the kinematic outputs ``kin``.
 
     ``tau = M (dY_d/dt - D_hat + robust) - delta Y_e - u_p`` with the robust MLP term
     ``-a Theta_hat phi^2 Y_e`` (R6; printed: ``+a Theta_hat phi^2 Y_e^2``), ``delta`` a force
-    gain (R2; printed: inside M), ``-u_p`` (R1) and ``D_hat`` low-passed (R14).
+    gain (R2; printed: inside M), ``-u_p`` (R1) and ``D_hat`` low-passed (R14).  While PEFC-FA's
+    fallback runs (``fallback``), an axis with ``fa_fallback_delta > 0`` uses that gain instead.
     """
     ts = value(p, HP.sample_time)
     i_plant = at(p, HP.plant)
     i_d_hat = at(s, S.d_hat)
     i_d_filt = at(s, S.d_filt)
     i_delta = at(p, P.delta)
+    i_fb_delta = at(p, P.fa_fallback_delta)
     i_transient = at(p, P.transient_delta)
     i_band = at(p, P.transient_band)
     i_mlp_a = at(p, P.mlp_a)
@@ -150,7 +152,10 @@ def control_law(p, s, kin, phi, tau):
     for a in range(3):
         ye = kin[Kin.y_e + a]
         m_a = p[i_plant + a]
-        gain = p[i_delta + a] if force_domain else p[i_delta + a] * m_a
+        d_a = p[i_delta + a]
+        if fallback and p[i_fb_delta + a] > 0.0:
+            d_a = p[i_fb_delta + a]
+        gain = d_a if force_domain else d_a * m_a
         up_scale = 1.0 if force_domain else m_a
         up = -kin[Kin.u_p + a] if up_negative else kin[Kin.u_p + a]
         rob_term = p[i_mlp_a + a] * s[i_theta_hat + a] * phi * phi
