@@ -3,12 +3,15 @@
 
 from __future__ import annotations
 
+import copy
 import json
+import math
 import tomllib
 
 import numpy as np
 import pandas as pd
 import pytest
+import tomlkit
 from typer.testing import CliRunner
 
 from marine_ftc.benchmark import (
@@ -26,6 +29,12 @@ from marine_ftc.campaign.compare import (
     write_regression_scenarios,
 )
 from marine_ftc.campaign.feasibility import feasibility_class, usable_thrusters
+from marine_ftc.campaign.recheck import (
+    HEADING_OFFSET,
+    POSITION_OFFSET,
+    perturbed_scenario,
+    recheck_regressions,
+)
 from marine_ftc.cli import app
 from marine_ftc.errors import ConfigError
 from marine_ftc.scenario import builtin_scenario, load_scenario, validate_scenario
@@ -204,6 +213,80 @@ def test_a_regression_is_written_as_the_scenario_of_its_run(tmp_path):
     got = load_scenario(tmp_path / regs[0]["scenario"])
     want = CampaignPlan(camp).scenario(2, "printed")
     assert got.model_copy(update={"name": want.name, "description": want.description}) == want
+
+
+def _tiny_random_faults_dict(**over):
+    d = tomllib.loads(EXAMPLES[RANDOM_FAULTS])
+    d.update(runs=2, controllers=["pefc", "aofc"], **over)
+    d["fixed"] = {"simulation.duration": 12.0, "simulation.transient": 4.0}
+    d["faults"]["onset"] = [0.0, 8.0]
+    return d
+
+
+def _tiny_random_faults(**over):
+    return validate_campaign(_tiny_random_faults_dict(**over))
+
+
+def test_a_recheck_copy_moves_only_the_initial_pose():
+    camp = _tiny_random_faults()
+    plan = CampaignPlan(camp)
+    base, _ = plan.scenario_dict(1, "pefc")
+    copies = [perturbed_scenario(plan, 1, "pefc", k) for k in range(4)]
+    for c in copies:
+        b, p = base["vehicle"]["initial_state"], c["vehicle"]["initial_state"]
+        assert math.hypot(p["x"] - b["x"], p["y"] - b["y"]) == pytest.approx(POSITION_OFFSET)
+        assert abs(p["psi"] - b["psi"]) == pytest.approx(HEADING_OFFSET)
+        c2 = copy.deepcopy(c)
+        c2["vehicle"]["initial_state"] = b
+        assert c2 == base  # faults, current, noise seed: the run's own
+    assert len({c["vehicle"]["initial_state"]["x"] for c in copies}) == 4  # four directions
+    assert perturbed_scenario(plan, 1, "pefc", 2) == copies[2]  # reproducible
+
+
+@pytest.mark.parametrize(("threshold", "held"), [(1e3, 2), (1e-9, 0)])
+def test_recheck_counts_the_copies_each_controller_holds(threshold, held):
+    # a threshold every bounded run is under (or none is): each copy held (or lost) for sure
+    camp = _tiny_random_faults(survival_threshold=threshold)
+    regs = [{"run": 0, "draw": 0, "class": "feasible", "lost": ["pefc"], "held": ["aofc"]}]
+    recheck_regressions(camp, regs, copies=2)
+    assert regs[0]["recheck"] == {"pefc": held, "aofc": held}
+    assert regs[0]["recheck_copies"] == 2
+    assert regs[0]["robust"] is False  # the loser held (or the holder lost) its copies
+    regs = [{"run": 0, "draw": 0, "class": "feasible", "lost": [], "held": ["aofc"]}]
+    recheck_regressions(camp, regs, copies=2)
+    assert regs[0]["robust"] is (held == 2)
+
+
+def test_compare_recheck_reports_what_the_copies_do(tmp_path):
+    camp_file = tmp_path / "c.toml"
+    d = _tiny_random_faults_dict()
+    camp_file.write_text(tomlkit.dumps(d))
+    out = tmp_path / "out"
+    r = CliRunner().invoke(app, ["campaign", str(camp_file), "--out", str(out), "--workers", "0"])
+    assert r.exit_code == 0, r.output
+    # make run 1 a regression by hand: pefc's row says lost
+    runs = pd.read_parquet(out / "runs.parquet")
+    runs.loc[(runs.run == 1) & (runs.controller == "pefc"), "rms_position_error_steady"] = 9.0
+    runs.to_parquet(out / "runs.parquet")
+    r = CliRunner().invoke(app, ["campaign", "compare", str(out), "--recheck", "2", "--workers", "0"])
+    assert r.exit_code == 0, r.output
+    summary = json.loads((out / "summary.json").read_text())
+    (reg,) = summary["regressions"]
+    camp = validate_campaign(d)
+    plan = CampaignPlan(camp)
+    want = {}
+    for ctrl in ("pefc", "aofc"):  # the copies, simulated here
+        n = 0
+        for k in range(2):
+            res = simulate(validate_scenario(perturbed_scenario(plan, 1, ctrl, k)), controller=ctrl,
+                           record_scenario=False)
+            n += int(not res.diverged and res.metrics["rms_position_error_steady"] < 0.5)
+        want[ctrl] = n
+    assert reg["recheck"] == want and reg["recheck_copies"] == 2
+    assert "re-check: copies held" in (out / "summary.md").read_text()
+    assert f"pefc {want['pefc']}/2" in r.output
+    r = CliRunner().invoke(app, ["campaign", "compare", str(out), "--recheck", "-1"])
+    assert r.exit_code == 2
 
 
 # ----------------------------------------------------------------------------- benchmark

@@ -155,17 +155,29 @@ def compare_cmd(
         str | None,
         typer.Option(help="controller the others are paired against (default: the first)"),
     ] = None,
+    recheck: Annotated[
+        int,
+        typer.Option(min=0, help="run every regression again N times per controller it names, the "
+                     "initial pose moved by 1 mm / 0.1 mrad, and say whether it is robust or "
+                     "marginal (0: no re-check)"),
+    ] = 0,
+    workers: WorkersOption = None,
 ) -> None:
     """Print the per-controller table, survival per feasibility class, paired medians against
     the reference controller and the regressions (runs one controller loses while another
     holds, each with the command that reproduces it) of a campaign directory (finished or
-    not); writes the regressions' scenarios to DIR/regressions/."""
+    not); writes the regressions' scenarios to DIR/regressions/. With --recheck N, each
+    regression is run again N times with its initial pose moved slightly (docs/campaigns.md),
+    and the summary says how many copies each controller holds."""
     from marine_ftc.campaign import RunStore, console
     from marine_ftc.campaign.compare import (
         comparison_tables,
         summarize_compared,
         write_regression_scenarios,
     )
+    from marine_ftc.campaign.executors import _cpu_count
+    from marine_ftc.campaign.recheck import recheck_regressions
+    from marine_ftc.campaign.runner import write_summary
     from marine_ftc.errors import ConfigError
 
     try:
@@ -179,6 +191,10 @@ def compare_cmd(
             df, camp, complete=len(df) >= n_expected, reference=reference
         )
         write_regression_scenarios(directory, camp, summary["regressions"])
+        if recheck:
+            recheck_regressions(camp, summary["regressions"], recheck,
+                                workers=_cpu_count() if workers is None else workers)
+            write_summary(directory, summary)
     except MarineFTCError as exc:
         fail(exc)
     con = console()

@@ -23,6 +23,7 @@ import pandas as pd
 
 from marine_ftc.campaign.feasibility import CLASSES, DEFINITION
 from marine_ftc.campaign.plan import CampaignPlan
+from marine_ftc.campaign.recheck import HEADING_OFFSET, POSITION_OFFSET
 from marine_ftc.campaign.report import (
     _md_table,
     _survival,
@@ -216,16 +217,33 @@ def paired_rows(summary: dict) -> list[list[str]]:
 
 
 REGRESSION_HEADER = ["run", "class", "lost", "held", "reproduce"]
+#: the extra column when the regressions were re-checked (``campaign compare --recheck N``)
+RECHECK_HEADER = "re-check: copies held"
+
+
+def recheck_cell(reg: dict) -> str:
+    """``pefc 0/8, aofc 8/8: robust`` (or ``marginal``) for a re-checked regression."""
+    counts, k = reg["recheck"], reg["recheck_copies"]
+    held = ", ".join(f"{c} {n}/{k}" for c, n in counts.items())
+    return f"{held}: {'robust' if reg['robust'] else 'marginal'}"
+
+
+def regression_header(summary: dict) -> list[str]:
+    regs = summary.get("regressions", [])
+    rechecked = any("recheck" in r for r in regs)
+    return [*REGRESSION_HEADER[:4], *([RECHECK_HEADER] if rechecked else []), REGRESSION_HEADER[4]]
 
 
 def regression_rows(summary: dict, limit: int | None = None) -> list[list[str]]:
     regs = summary.get("regressions", [])
+    rechecked = any("recheck" in r for r in regs)
     rows = []
     for reg in regs[:limit]:
         cmds = reg.get("reproduce") or {}
         cmd = "; ".join(f"`{c}`" for c in cmds.values()) or reg.get("scenario", "")
+        extra = [recheck_cell(reg) if "recheck" in reg else "-"] if rechecked else []
         rows.append([str(reg["run"]), reg["class"], ", ".join(reg["lost"]),
-                     ", ".join(reg["held"]), cmd])
+                     ", ".join(reg["held"]), *extra, cmd])
     return rows
 
 
@@ -247,8 +265,14 @@ def compare_markdown(summary: dict, limit: int = 100) -> list[str]:
     lines += ["## Regressions", "",
               f"Runs one controller loses while another holds: {len(regs)}."
               + (f" The first {limit} (all in summary.json):" if len(regs) > limit else ""), ""]
+    if any("recheck" in r for r in regs):
+        k = regs[0]["recheck_copies"]
+        robust = sum(bool(r.get("robust")) for r in regs)
+        lines += [f"Re-checked with {k} copies of each run, the initial pose moved by "
+                  f"{POSITION_OFFSET * 1e3:g} mm and {HEADING_OFFSET * 1e3:g} mrad: {robust} of "
+                  f"{len(regs)} robust (every copy the same way), the rest marginal.", ""]
     if regs:
-        lines += [*_md_table(REGRESSION_HEADER, regression_rows(summary, limit)), ""]
+        lines += [*_md_table(regression_header(summary), regression_rows(summary, limit)), ""]
     return lines
 
 
@@ -283,7 +307,7 @@ def comparison_tables(summary: dict, limit: int = 30) -> list:
     regs = summary.get("regressions", [])
     t = Table(title=f"regressions: {len(regs)} runs one controller loses while another holds"
               + (f" (first {limit}; all in summary.json)" if len(regs) > limit else ""))
-    for h in REGRESSION_HEADER:
+    for h in regression_header(summary):
         t.add_column(h, overflow="fold")
     for row in regression_rows(summary, limit):
         t.add_row(*[c.replace("`", "") for c in row])

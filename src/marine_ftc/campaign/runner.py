@@ -272,6 +272,15 @@ def _progress(enabled: bool, total: int, completed: int, name: str):
     return _Bar(total, completed, name) if enabled else _NoBar()
 
 
+def write_summary(out: str | Path, summary: dict) -> None:
+    """DIR/summary.json and DIR/summary.md of a compared summary."""
+    out = Path(out)
+    (out / "summary.json").write_text(
+        json.dumps(summary, indent=2, allow_nan=False, default=_json_value)
+    )
+    (out / "summary.md").write_text(compared_markdown(summary))
+
+
 def write_report(
     out: str | Path,
     df: pd.DataFrame,
@@ -286,10 +295,7 @@ def write_report(
     out = Path(out)
     summary = summarize_compared(df, camp, complete=complete, reference=reference)
     write_regression_scenarios(out, camp, summary["regressions"])
-    (out / "summary.json").write_text(
-        json.dumps(summary, indent=2, allow_nan=False, default=_json_value)
-    )
-    (out / "summary.md").write_text(compared_markdown(summary))
+    write_summary(out, summary)
     if plots:
         write_plots(out, df, camp)
     return summary
