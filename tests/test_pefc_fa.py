@@ -614,3 +614,24 @@ def test_negative_fallback_delta_is_refused_by_check_and_run_alike(tmp_path):
     d["controller"]["pefc_fa"]["fault_aware"]["fallback_delta"] = [1.0, 1.0, -1.0]
     d["controller"]["name"] = "pefc-fa"
     assert_check_and_run_refuse(tmp_path, d, "controller.pefc_fa.fault_aware.fallback_delta[2]")
+
+
+def test_fallback_rotation_is_the_rotation_law_while_the_fallback_runs():
+    # the fallback on from the first sample to the end: fallback_rotation must give bit for bit
+    # the run with [controller.kinematic] law = "rotation"; the kinematic state is untouched
+    always = {"simulation.duration": 45.0, "controller.pefc_fa.fault_aware.fallback_position": 1e-9,
+              "controller.pefc_fa.fault_aware.fallback_hold": 100.0}
+    a = simulate(_paper(**always, **{"controller.pefc_fa.fault_aware.fallback_rotation": True}),
+                 controller="pefc-fa", record_scenario=False).dataset
+    b = simulate(_paper(**always, **{"controller.kinematic.law": "rotation"}), controller="pefc-fa",
+                 record_scenario=False).dataset
+    c = simulate(_paper(**always), controller="pefc-fa", record_scenario=False).dataset
+    for name in ("e1", "e2", "e3", "command_raw"):
+        np.testing.assert_array_equal(a[name].values, b[name].values)
+    assert not np.array_equal(a["command_raw"].values, c["command_raw"].values)
+    # no fallback on the fault-free paper run: the key changes nothing
+    short = {"simulation.duration": 45.0}
+    d = simulate(_paper(**short, **{"controller.pefc_fa.fault_aware.fallback_rotation": True}),
+                 controller="pefc-fa", record_scenario=False).dataset
+    e = simulate(_paper(**short), controller="pefc-fa", record_scenario=False).dataset
+    np.testing.assert_array_equal(d["e3"].values, e["e3"].values)

@@ -49,7 +49,7 @@ def perturbed_scenario(plan: CampaignPlan, run: int, controller: str, k: int) ->
     return data
 
 
-def _held(task: tuple[dict, str, str | None, float]) -> bool:
+def copy_held(task: tuple[dict, str, str | None, float]) -> bool:
     """Survival of one copy, as a campaign counts it: built, bounded, steady RMS position
     below the threshold."""
     data, name, variant, threshold = task
@@ -82,9 +82,9 @@ def recheck_regressions(camp: Campaign, regressions: list[dict], copies: int,
         from concurrent.futures import ProcessPoolExecutor
 
         with ProcessPoolExecutor(max_workers=workers) as pool:
-            held = list(pool.map(_held, tasks, chunksize=max(1, copies)))
+            held = list(pool.map(copy_held, tasks, chunksize=max(1, copies)))
     else:
-        held = [_held(t) for t in tasks]
+        held = [copy_held(t) for t in tasks]
     counts: dict[tuple[int, str], int] = {}
     for key, ok in zip(keys, held, strict=True):
         counts[key] = counts.get(key, 0) + int(ok)

@@ -444,7 +444,8 @@ _LATER_SCENARIO_PATHS += tuple(f"controller.{c}.{k}" for c in ("pefc", "pefc_fa"
 # PEFC-FA's fallback: trigger bypass and sustained-error start (docs/pefc_fa.md, item 7)
 _LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.{k}" for c in ("pefc", "pefc_fa")
                                for k in ("fallback_every_sample", "fallback_sustained",
-                                         "fallback_sustained_level", "fallback_delta"))
+                                         "fallback_sustained_level", "fallback_delta",
+                                         "fallback_rotation"))
 
 
 def _default_scenario_dump() -> dict:

@@ -307,6 +307,10 @@ class FaultAwareConfig(BaseModel):
         default=(0.0, 0.0, 0.0),
         description="N s/m, N s/m, N m s: the force gains of Eq. 44 while the fallback runs, per axis "
         "(0: the controller's own delta)")
+    fallback_rotation: bool = Field(
+        default=False,
+        description="while the fallback runs, the kinematic law is the rotation form (Y_d = R^T (dp_d/dt - K e), "
+        "not singular at psi = +-90 deg) instead of Eqs. 5-6")
     regression_filter: float = Field(
         default=0.0, ge=0,
         description="s, low-pass applied to both sides of the identification's regression (0: one-sample differences)")

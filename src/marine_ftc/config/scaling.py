@@ -285,6 +285,7 @@ RULES: dict[type[BaseModel], dict[str, Rule]] = {
         "fallback_every_sample": _SAME,
         "fallback_sustained": ("s", "x s_t", lambda v, sc: v * sc.time),
         "fallback_sustained_level": _SAME,
+        "fallback_rotation": _SAME,
         "fallback_delta": ("N s/m (N m s yaw)", "x r_m / s_t",
                            lambda v, sc: _axes(v, [r / sc.time for r in sc.inertia])),
         "regression_filter": ("s", "x s_t", lambda v, sc: v * sc.time),

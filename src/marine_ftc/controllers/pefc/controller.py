@@ -81,6 +81,7 @@ def _fault_aware_values(fa: FaultAwareConfig, ts: float) -> dict[str, object]:
         "fa_fb_sustained_a": float(-np.expm1(-ts / fa.fallback_sustained)) if fa.fallback_sustained > 0.0 else 0.0,
         "fa_fb_sustained_level": fa.fallback_sustained_level,
         "fa_fallback_delta": fa.fallback_delta,
+        "fa_fb_rotation": _flag(fa.fallback_rotation),
     }
 
 

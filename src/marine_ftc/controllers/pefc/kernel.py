@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from marine_ftc.controllers.kinematic import KIN_SIZE, Kin, kinematic_step
+from marine_ftc.controllers.kinematic import KIN_SIZE, Kin, kinematic_rotation, kinematic_step
 from marine_ftc.controllers.layout import (
     HP,
     KS,
@@ -78,6 +78,8 @@ def pefc_step(p, s, t, x, ref, cmd, diag):
         if fallback:
             for i in range(n):
                 zeta_eff[i] = 1.0
+            if flag(p, P.fa_fb_rotation):  # the kinematic law that is not singular at +-pi/2
+                kinematic_rotation(p, x, ref, acc, kin)
     delta = np.zeros(3)
     w = np.zeros(3)
     observer_sample(p, s, x, first, delta, w)  # Eq. 20, Lemma 1

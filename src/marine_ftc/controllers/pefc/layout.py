@@ -59,6 +59,7 @@ PEFC_PARAMS, PEFC_STATE, PEFC_DIAG = controller_layouts(
         Field("fa_fb_sustained_a", 1, "1 - exp(-Ts / fallback_sustained)"),
         Field("fa_fb_sustained_level", 1, "share of the thresholds the low-passed errors start it at"),
         Field("fa_fallback_delta", 3, "force gains while the fallback runs (0: delta)"),
+        Field("fa_fb_rotation", 1, "1: the rotation form of the kinematic law while the fallback runs"),
     ),
     state=(
         Field("y_hat", 3, "observer's Y_hat (Eq. 21)", default=0.0),

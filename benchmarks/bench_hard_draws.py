@@ -1,0 +1,86 @@
+"""PEFC-FA on the hard tuning draws, each run as perturbed copies (issue 10).
+
+    python benchmarks/bench_hard_draws.py [--copies 8] [--workers 2] [--controller pefc-fa]
+        [--set KEY=VALUE ...]
+
+On a draw at the edge of what the thrusters allow, whether a controller holds the vehicle can
+turn on an event-trigger decision one sample earlier: one run says little (run 99 of seed 11 is
+held at 0.238 m as drawn and lost, ~39 m, with the start moved by 1 mm). This benchmark counts,
+over :data:`HARD` -- the random-fault tuning draws (campaign seeds 2024, 11, 12) where pefc or
+aofc holds the vehicle and pefc-fa, with the defaults of the fourth session or one of the
+variants measured in the fifth, ended above 0.15 m or lost it -- how many of ``--copies`` copies
+of each the controller holds. A copy is the run with the vehicle's initial pose moved by 1 mm
+and 0.1 mrad (:func:`marine_ftc.campaign.recheck.perturbed_scenario`, the copies of ``campaign
+compare --recheck``); survival as in a campaign (bounded, steady RMS position < 0.5 m).
+
+``--set fault_aware.forgetting=0.99`` (repeatable; dotted key under the controller's section,
+JSON value) measures a variant. Prints the held copies in all, per draw, and the draws never
+held. Tuning draws only: the held-out seeds (2, 3, 5) are not among them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+import tomllib
+from concurrent.futures import ProcessPoolExecutor
+
+from marine_ftc.campaign import EXAMPLES, set_path
+from marine_ftc.campaign.load import validate_campaign
+from marine_ftc.campaign.plan import CampaignPlan
+from marine_ftc.campaign.recheck import copy_held, perturbed_scenario
+
+#: (campaign seed, run) of the hard tuning draws (module docstring)
+HARD = (
+    (2024, 11), (2024, 46), (2024, 75), (2024, 99),
+    (11, 12), (11, 15), (11, 16), (11, 89), (11, 99), (11, 141), (11, 146), (11, 172),
+    (12, 110), (12, 147), (12, 188), (12, 237), (12, 240), (12, 245), (12, 279), (12, 284),
+    (12, 291), (12, 306), (12, 327), (12, 336), (12, 359), (12, 388),
+)
+_SECTION = {"pefc-fa": "pefc_fa", "pefc": "pefc", "pfc": "pefc", "aofc": "aofc", "baseline": "baseline"}
+
+
+def _plan(seed: int) -> CampaignPlan:
+    data = tomllib.loads(EXAMPLES["random-faults"])
+    data.update(seed=seed, runs=400, controllers=["pefc", "aofc", "pefc-fa"])
+    return CampaignPlan(validate_campaign(data))
+
+
+def tasks(controller: str, copies: int, sets: dict[str, object]) -> list:
+    plans = {seed: _plan(seed) for seed in {s for s, _ in HARD}}
+    out = []
+    for seed, run in HARD:
+        for k in range(copies):
+            d = perturbed_scenario(plans[seed], run, controller, k)
+            for key, value in sets.items():
+                set_path(d, f"controller.{_SECTION[controller]}.{key}", value)
+            out.append((d, controller, None, plans[seed].campaign.survival_threshold))
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--copies", type=int, default=8)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--controller", default="pefc-fa")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    args = ap.parse_args()
+    sets = {k: json.loads(v) for k, v in (s.split("=", 1) for s in args.set)}
+    work = tasks(args.controller, args.copies, sets)
+    t0 = time.perf_counter()
+    if args.workers > 1:
+        with ProcessPoolExecutor(args.workers) as pool:
+            held = list(pool.map(copy_held, work, chunksize=args.copies))
+    else:
+        held = [copy_held(t) for t in work]
+    per = [sum(held[i * args.copies:(i + 1) * args.copies]) for i in range(len(HARD))]
+    label = " ".join(args.set) or "defaults"
+    print(f"{args.controller} ({label}): held {sum(per)}/{len(held)} copies of {len(HARD)} hard "
+          f"tuning draws ({time.perf_counter() - t0:.0f} s)")
+    print("  per draw (seed:run=held):", " ".join(f"{s}:{r}={n}" for (s, r), n in zip(HARD, per, strict=True)))
+    print("  never held:", ", ".join(f"{s}:{r}" for (s, r), n in zip(HARD, per, strict=True) if n == 0) or "none")
+
+
+if __name__ == "__main__":
+    main()
