@@ -108,8 +108,9 @@ def test_bad_fault_draws_name_the_field(key, value, field):
 def test_new_fault_fields_leave_old_campaigns_and_their_identity_unchanged():
     camp = validate_campaign(tomllib.loads(EXAMPLES["paper-monte-carlo"]))
     # before the fields existed (9a32a3482179c5cf until pefc-fa's issue-10 defaults, which the
-    # resolved base scenario holds; 39bd2d65d03c81bf until its yaw delta and saturation changed)
-    assert camp.identity() == "cacf0d83b6a0ce35"
+    # resolved base scenario holds; 39bd2d65d03c81bf until its yaw delta and saturation changed;
+    # cacf0d83b6a0ce35 until its identification memory and fallback changed)
+    assert camp.identity() == "f6803a711a6656e6"
     _, _, row = CampaignPlan(camp).parameters(3)
     assert "fault.T1.end" not in row and "feasibility" not in row
 

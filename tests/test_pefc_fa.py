@@ -121,10 +121,24 @@ def test_rls_recovers_effectiveness_and_bias():
     np.testing.assert_allclose(theta[4:] * 100.0, bias, atol=3.0)
 
 
+def fourth_session_defaults(d: dict) -> dict:
+    """Set a scenario dict's pefc-fa back to the defaults of the heading-step change (before
+    "Robust survival", docs/pefc_fa.md): RLS forgetting 0.99 per sample (scaled alike on the
+    BlueROV2), the fallback from 0.2 rad on pefc-fa's own gains."""
+    fa = d["controller"]["pefc_fa"]["fault_aware"]
+    default = pefc_fa_defaults().fault_aware.forgetting
+    fa["forgetting"] = 1.0 - (1.0 - fa["forgetting"]) * (1.0 - 0.99) / (1.0 - default)
+    fa["fallback_heading"] = 0.2
+    fa["fallback_delta"] = [0.0, 0.0, 0.0]
+    return d
+
+
 def previous_defaults(d: dict) -> dict:
     """Set a scenario dict's pefc-fa back to the defaults before the heading-step change
     (yaw delta halved: 8000 -> 4000 on the paper, scaled alike on the BlueROV2; saturation by
-    priority): the tests that pin a measurement of those defaults (docs/pefc_fa.md) use it."""
+    priority; and :func:`fourth_session_defaults`): the tests that pin a measurement of those
+    defaults (docs/pefc_fa.md) use it."""
+    fourth_session_defaults(d)
     fa = d["controller"]["pefc_fa"]
     fa["delta"] = [fa["delta"][0], fa["delta"][1], fa["delta"][2] / 2.0]
     fa["fault_aware"]["saturation"] = "priority"
@@ -158,9 +172,10 @@ def test_identifies_the_papers_faults(fa_run):
 def test_stuck_thruster_is_no_longer_commanded(fa_run):
     ds = fa_run.dataset
     late = ds["time"].values > 60
-    # latched (commanded 0) except while a re-test (latch_retest) probes it again
+    # latched (commanded 0) except while a re-test (latch_retest) probes it again: with the 2 s
+    # identification memory a probe lasts ~3.6 s of every ~13.6 s (93 N on average here)
     assert np.median(np.abs(ds["command"].values[late, 2])) == 0.0
-    assert np.abs(ds["command"].values[late, 2]).mean() < 60.0
+    assert np.abs(ds["command"].values[late, 2]).mean() < 120.0
     assert not fa_run.diverged
     assert fa_run.metrics["rms_position_error_steady"] < 0.1
 
@@ -222,7 +237,7 @@ def test_latched_thruster_returns_after_recovery():
     ds = res.dataset
     t = ds["time"].values
     lat = ds["diag_latched_3"].values
-    assert lat[(t > 45) & (t < 50)].min() == 1.0  # stuck: latched
+    assert lat[(t > 51) & (t < 55)].min() == 1.0  # stuck from 40 s: latched (at 49.9 s)
     period = 10.0  # retest_period's default: re-tested within a period of the latch
     assert np.all(lat[t > 55.0 + period] == 0.0)  # re-admitted after recovery and kept
     assert ds["diag_zeta_id_3"].values[t > 75].mean() > 0.8
@@ -235,7 +250,7 @@ def test_without_retest_the_latch_is_permanent():
                    controller="pefc-fa")
     ds = res.dataset
     t = ds["time"].values
-    assert ds["diag_latched_3"].values[t > 45].min() == 1.0
+    assert ds["diag_latched_3"].values[t > 51].min() == 1.0
     assert np.all(ds["command"].values[t > 56, 2] == 0.0)
 
 
@@ -593,12 +608,14 @@ def test_fallback_delta_is_the_control_laws_gain_while_the_fallback_runs():
     gains = [9000.0, 7000.0, 20000.0]
     a = simulate(_paper(**always, **{"controller.pefc_fa.fault_aware.fallback_delta": gains}),
                  controller="pefc-fa", record_scenario=False).dataset
-    b = simulate(_paper(**always, **{"controller.pefc_fa.delta": gains}), controller="pefc-fa",
-                 record_scenario=False).dataset
+    b = simulate(_paper(**always, **{"controller.pefc_fa.delta": gains,
+                                     "controller.pefc_fa.fault_aware.fallback_delta": [0.0, 0.0, 0.0]}),
+                 controller="pefc-fa", record_scenario=False).dataset
     assert np.all(a["diag_allocation_status"].values == 3)
     for name in ("e1", "e2", "e3", "command_raw"):
         np.testing.assert_array_equal(a[name].values, b[name].values)
-    c = simulate(_paper(**always), controller="pefc-fa", record_scenario=False).dataset
+    c = simulate(_paper(**always, **{"controller.pefc_fa.fault_aware.fallback_delta": [0.0, 0.0, 0.0]}),
+                 controller="pefc-fa", record_scenario=False).dataset
     assert not np.array_equal(a["e3"].values, c["e3"].values)
     # without a fallback the key changes nothing
     short = {"simulation.duration": 45.0}
