@@ -652,3 +652,30 @@ def test_fallback_rotation_is_the_rotation_law_while_the_fallback_runs():
                  controller="pefc-fa", record_scenario=False).dataset
     e = simulate(_paper(**short), controller="pefc-fa", record_scenario=False).dataset
     np.testing.assert_array_equal(d["e3"].values, e["e3"].values)
+
+
+def _bluerov2_realism(condition: str, run: int, **over):
+    from marine_ftc.campaign import CampaignPlan
+    from marine_ftc.campaign.load import validate_campaign
+    from marine_ftc.realism import study_campaigns
+
+    camp = validate_campaign(study_campaigns(["pefc-fa"], base="bluerov2", seeds=3,
+                                             conditions=[condition])[condition])
+    d, _ = CampaignPlan(camp).scenario_dict(run, "pefc-fa")
+    for k, v in over.items():
+        set_path(d, k, v)
+    res = simulate(validate_scenario(d), controller="pefc-fa", record_scenario=False)
+    assert not res.diverged
+    return res.metrics["rms_position_error_steady"]
+
+
+@pytest.mark.parametrize("run", [0, 2])
+def test_fallback_on_aofc_gains_needs_the_lag_retune_on_the_bluerov2(run):
+    # docs/realism.md, "Robust survival" defaults: with everything on (model error, sensors,
+    # T200-like lag) the fallback's AOFC gains lose the BlueROV2 unless the kinematic lag retune
+    # is on; with its own gains (the fourth session's behaviour) it is the other way round
+    own = {"controller.pefc_fa.fault_aware.fallback_delta": [0.0, 0.0, 0.0]}
+    assert _bluerov2_realism("all-repaired", run) < 0.3
+    assert _bluerov2_realism("all-repaired", run, **own) > 2.0
+    assert _bluerov2_realism("all", run) > 2.0
+    assert _bluerov2_realism("all", run, **own) < 0.3
