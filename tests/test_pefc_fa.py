@@ -670,12 +670,40 @@ def _bluerov2_realism(condition: str, run: int, **over):
 
 
 @pytest.mark.parametrize("run", [0, 2])
-def test_fallback_on_aofc_gains_needs_the_lag_retune_on_the_bluerov2(run):
+def test_the_fallbacks_yaw_gain_decides_the_bluerov2_with_lagging_thrusters(run):
     # docs/realism.md, "Robust survival" defaults: with everything on (model error, sensors,
-    # T200-like lag) the fallback's AOFC gains lose the BlueROV2 unless the kinematic lag retune
-    # is on; with its own gains (the fourth session's behaviour) it is the other way round
+    # T200-like lag) the fallback on AOFC's gains loses the BlueROV2 unless the kinematic lag
+    # retune is on; on its own gains (the fourth session's) it needs the retune off; with
+    # PEFC's yaw delta in place of AOFC's yaw gain (x 16000 / 54960) it holds both
+    d = builtin_scenario("bluerov2").model_dump(mode="json")
+    fb = d["controller"]["pefc_fa"]["fault_aware"]["fallback_delta"]
+    pefc_yaw = {"controller.pefc_fa.fault_aware.fallback_delta": [fb[0], fb[1], fb[2] * 16000.0 / 54960.0]}
     own = {"controller.pefc_fa.fault_aware.fallback_delta": [0.0, 0.0, 0.0]}
     assert _bluerov2_realism("all-repaired", run) < 0.3
-    assert _bluerov2_realism("all-repaired", run, **own) > 2.0
     assert _bluerov2_realism("all", run) > 2.0
     assert _bluerov2_realism("all", run, **own) < 0.3
+    assert _bluerov2_realism("all-repaired", run, **own) > 2.0
+    assert _bluerov2_realism("all", run, **pefc_yaw) < 0.3
+    assert _bluerov2_realism("all-repaired", run, **pefc_yaw) < 0.3
+
+
+def test_a_partial_pefc_fa_table_is_read_on_pefc_fas_defaults():
+    # a hand-written [controller.pefc_fa] that names a few keys keeps every other pefc-fa
+    # default (before: PEFC's -- identification, allocation and fallback silently off)
+    d = builtin_scenario("paper").model_dump(mode="json")
+    d["controller"]["pefc_fa"] = {"delta": [3000.0, 2500.0, 9000.0],
+                                  "fault_aware": {"fallback_heading": 0.15},
+                                  "observer": {"filter_time_constant": 0.1}}
+    got = validate_scenario(d).controller.pefc_fa
+    want = pefc_fa_defaults()
+    assert got.delta == (3000.0, 2500.0, 9000.0)
+    assert got.fault_aware.fallback_heading == 0.15
+    assert got.observer.filter_time_constant == 0.1
+    assert got.fault_aware.model_copy(update={"fallback_heading": want.fault_aware.fallback_heading}) \
+        == want.fault_aware
+    assert got.observer.model_copy(update={"filter_time_constant": 0.05}) == want.observer
+    assert got.trigger == want.trigger and got.fault_compensation is False
+    # a key under its old name still reads (and warns), in place of the new name's default
+    d["controller"]["pefc_fa"] = {"gamma": 0.5}
+    with pytest.warns(FutureWarning, match="fault_rate"):
+        assert validate_scenario(d).controller.pefc_fa.fault_rate == 0.5

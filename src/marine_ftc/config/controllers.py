@@ -14,7 +14,7 @@ from collections.abc import Callable
 from importlib import metadata
 from typing import Any, Literal, NamedTuple
 
-from pydantic import BaseModel, Field, ValidationError, model_validator
+from pydantic import BaseModel, Field, ValidationError, field_validator, model_validator
 
 from marine_ftc.config.base import FROZEN as _cfg
 from marine_ftc.config.base import Triple
@@ -383,6 +383,25 @@ def printed_config(cfg: PEFCConfig) -> PEFCConfig:
     return cfg.model_copy(update=dict(repairs=off, trigger=trig))
 
 
+#: the config class of each nested PEFCConfig table (for its renamed keys)
+_PEFC_TABLES = {"observer": "ObserverConfig"}
+
+
+def _on_defaults(defaults: dict, given: dict, cls_name: str) -> dict:
+    """``given`` merged into ``defaults``, table by table; a renamed key (:data:`RENAMED`) given
+    under its old name replaces the default of its new name (the model then reads and warns)."""
+    out = dict(defaults)
+    for old, new in RENAMED.get(cls_name, {}).items():
+        if old in given and new not in given:
+            out.pop(new, None)
+    for key, v in given.items():
+        if isinstance(v, dict) and isinstance(out.get(key), dict):
+            out[key] = _on_defaults(out[key], v, _PEFC_TABLES.get(key, ""))
+        else:
+            out[key] = v
+    return out
+
+
 def pefc_fa_defaults() -> PEFCConfig:
     """PEFC-FA's defaults: PEFC's, with every fault-aware part on, the paper's zeta_hat term off
     (the allocation carries the faults), a quarter of the paper's surge and sway delta and half
@@ -422,6 +441,15 @@ class ControllerConfig(BaseModel):
         "its `params_model` when it declares one")
     model: ModelConfig = Field(default_factory=ModelConfig,
                                description="the vehicle model the controllers use (default: [vehicle])")
+
+    @field_validator("pefc_fa", mode="before")
+    @classmethod
+    def _pefc_fa_on_its_own_defaults(cls, value):
+        """A partial ``[controller.pefc_fa]`` table is read on top of pefc-fa's defaults, not
+        PEFC's: a table that names only ``delta`` keeps every fault-aware part on."""
+        if not isinstance(value, dict):
+            return value
+        return _on_defaults(pefc_fa_defaults().model_dump(mode="json"), value, "PEFCConfig")
 
 
 # ----------------------------------------------------------------------------- catalogue
