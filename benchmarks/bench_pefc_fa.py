@@ -22,9 +22,10 @@ from marine_ftc.simulate import simulate
 KEYS = ("thrust_applied_total", "thrust_command_total", "update_frequency",
         "rms_position_error_steady", "rms_heading_error_steady", "saturated_share_steady")
 
-#: the three defaults of "Robust survival" (docs/pefc_fa.md) set back to the fourth session's
-_FOURTH = {"fault_aware.forgetting": 0.99, "fault_aware.fallback_heading": 0.2,
-           "fault_aware.fallback_delta": [0.0, 0.0, 0.0]}
+#: the fifth session's candidate defaults B and C (docs/pefc_fa.md, "Robust survival"), not kept
+_B = {"fault_aware.forgetting": 0.995, "fault_aware.fallback_heading": 0.1,
+      "fault_aware.fallback_delta": [4690.0, 5800.0, 54960.0]}
+_C = {**_B, "fault_aware.fallback_delta": [4690.0, 5800.0, 16000.0]}
 
 ABLATION = (
     ("full PEFC-FA", {}),
@@ -42,8 +43,7 @@ ABLATION = (
     ("PEFC-FA before issue 10 (all six off)", {"fault_aware.latch_retest": False, "fault_aware.fallback": False,
                                                "observer.filter_time_constant": 1.0, "trigger.m": 1.0,
                                                "delta": [3000.0, 2500.0, 4000.0],
-                                               "fault_aware.saturation": "priority",
-                                               "fault_aware.forgetting": 0.99}),
+                                               "fault_aware.saturation": "priority"}),
     # issue 11 (off by default): the filtered regression and its thruster-lag model switched on
     ("filtered regression 0.5 s (issue 11, on)", {"fault_aware.regression_filter": 0.5}),
     ("filtered regression 0.5 s + lag model 0.1 s (on)", {"fault_aware.regression_filter": 0.5,
@@ -54,16 +54,17 @@ ABLATION = (
     ("saturation by priority (before the heading change)", {"fault_aware.saturation": "priority"}),
     ("yaw delta 4000 (before the heading change)", {"delta": [3000.0, 2500.0, 4000.0]}),
     ("both (the defaults before the heading change)", {"fault_aware.saturation": "priority",
-                                                       "delta": [3000.0, 2500.0, 4000.0], **_FOURTH}),
+                                                       "delta": [3000.0, 2500.0, 4000.0]}),
     ("transient_delta_3 = 50000 (on)", {"transient_delta": [0.0, 0.0, 50000.0]}),
     ("delta_3 = 55000 + saturation = direction (on)", {"delta": [3000.0, 2500.0, 55000.0],
                                                        "fault_aware.saturation": "direction"}),
-    # robust survival (docs/pefc_fa.md): the three defaults changed there, undone, and the
-    # fallback's rotation law (off by default) on
-    ("forgetting 0.99 (before robust survival)", {"fault_aware.forgetting": 0.99}),
-    ("fallback from 0.2 rad (before robust survival)", {"fault_aware.fallback_heading": 0.2}),
-    ("fallback on its own gains (before robust survival)", {"fault_aware.fallback_delta": [0.0, 0.0, 0.0]}),
-    ("all three (the defaults before robust survival)", _FOURTH),
+    # robust survival (docs/pefc_fa.md): the fifth session's candidates, one key at a time and
+    # whole, and the fallback's rotation law (all off by default)
+    ("forgetting 0.995 (on)", {"fault_aware.forgetting": 0.995}),
+    ("fallback from 0.1 rad (on)", {"fault_aware.fallback_heading": 0.1}),
+    ("fallback on AOFC's gains M K (on)", {"fault_aware.fallback_delta": [4690.0, 5800.0, 54960.0]}),
+    ("candidate B: all three (on)", _B),
+    ("candidate C: B with PEFC's yaw delta in the fallback (on)", _C),
     ("fallback_rotation (on)", {"fault_aware.fallback_rotation": True}),
 )
 

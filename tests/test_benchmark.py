@@ -108,9 +108,8 @@ def test_bad_fault_draws_name_the_field(key, value, field):
 def test_new_fault_fields_leave_old_campaigns_and_their_identity_unchanged():
     camp = validate_campaign(tomllib.loads(EXAMPLES["paper-monte-carlo"]))
     # before the fields existed (9a32a3482179c5cf until pefc-fa's issue-10 defaults, which the
-    # resolved base scenario holds; 39bd2d65d03c81bf until its yaw delta and saturation changed;
-    # cacf0d83b6a0ce35 until its identification memory and fallback changed)
-    assert camp.identity() == "f585ca589044f718"
+    # resolved base scenario holds; 39bd2d65d03c81bf until its yaw delta and saturation changed)
+    assert camp.identity() == "cacf0d83b6a0ce35"
     _, _, row = CampaignPlan(camp).parameters(3)
     assert "fault.T1.end" not in row and "feasibility" not in row
 
@@ -383,18 +382,15 @@ def test_later_scenario_sections_change_the_identity_only_when_used():
     assert validate_campaign(data).identity() == plain
 
 
-def test_a_later_key_whose_default_changed_is_dropped_only_at_its_old_value():
-    # pefc-fa's fallback_delta came with 0 (its own gains) and its default changed: the identity
-    # keeps a base at today's default apart from one at 0, and 0 reads as a base without the key
+def test_the_fallback_gains_change_the_identity_only_when_set():
+    # fault_aware.fallback_delta came in the fifth session: at its default (0, pefc-fa's own
+    # gains) a stored campaign keeps its identity; set, the runs differ, and so does it
     data = tomllib.loads(EXAMPLES["paper-monte-carlo"])
+    plain = validate_campaign(data).identity()
     base = builtin_scenario("paper").model_dump(mode="json")
+    base["controller"]["pefc_fa"]["fault_aware"]["fallback_delta"] = [4690.0, 5800.0, 54960.0]
     data["base"] = copy.deepcopy(base)
-    today = validate_campaign(data).identity()
+    assert validate_campaign(data).identity() != plain
     base["controller"]["pefc_fa"]["fault_aware"]["fallback_delta"] = [0.0, 0.0, 0.0]
     data["base"] = copy.deepcopy(base)
-    legacy = validate_campaign(data).identity()
-    base["controller"]["pefc_fa"]["fault_aware"].pop("fallback_delta")
-    data["base"] = copy.deepcopy(base)
-    without = validate_campaign(data).identity()
-    assert today != legacy
-    assert without == today  # a table without the key runs with today's default
+    assert validate_campaign(data).identity() == plain

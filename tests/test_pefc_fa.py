@@ -121,24 +121,10 @@ def test_rls_recovers_effectiveness_and_bias():
     np.testing.assert_allclose(theta[4:] * 100.0, bias, atol=3.0)
 
 
-def fourth_session_defaults(d: dict) -> dict:
-    """Set a scenario dict's pefc-fa back to the defaults of the heading-step change (before
-    "Robust survival", docs/pefc_fa.md): RLS forgetting 0.99 per sample (scaled alike on the
-    BlueROV2), the fallback from 0.2 rad on pefc-fa's own gains."""
-    fa = d["controller"]["pefc_fa"]["fault_aware"]
-    default = pefc_fa_defaults().fault_aware.forgetting
-    fa["forgetting"] = 1.0 - (1.0 - fa["forgetting"]) * (1.0 - 0.99) / (1.0 - default)
-    fa["fallback_heading"] = 0.2
-    fa["fallback_delta"] = [0.0, 0.0, 0.0]
-    return d
-
-
 def previous_defaults(d: dict) -> dict:
     """Set a scenario dict's pefc-fa back to the defaults before the heading-step change
     (yaw delta halved: 8000 -> 4000 on the paper, scaled alike on the BlueROV2; saturation by
-    priority; and :func:`fourth_session_defaults`): the tests that pin a measurement of those
-    defaults (docs/pefc_fa.md) use it."""
-    fourth_session_defaults(d)
+    priority): the tests that pin a measurement of those defaults (docs/pefc_fa.md) use it."""
     fa = d["controller"]["pefc_fa"]
     fa["delta"] = [fa["delta"][0], fa["delta"][1], fa["delta"][2] / 2.0]
     fa["fault_aware"]["saturation"] = "priority"
@@ -172,10 +158,9 @@ def test_identifies_the_papers_faults(fa_run):
 def test_stuck_thruster_is_no_longer_commanded(fa_run):
     ds = fa_run.dataset
     late = ds["time"].values > 60
-    # latched (commanded 0) except while a re-test (latch_retest) probes it again: with the 2 s
-    # identification memory a probe lasts ~3.6 s of every ~13.6 s (93 N on average here)
+    # latched (commanded 0) except while a re-test (latch_retest) probes it again
     assert np.median(np.abs(ds["command"].values[late, 2])) == 0.0
-    assert np.abs(ds["command"].values[late, 2]).mean() < 120.0
+    assert np.abs(ds["command"].values[late, 2]).mean() < 60.0
     assert not fa_run.diverged
     assert fa_run.metrics["rms_position_error_steady"] < 0.1
 
@@ -237,7 +222,7 @@ def test_latched_thruster_returns_after_recovery():
     ds = res.dataset
     t = ds["time"].values
     lat = ds["diag_latched_3"].values
-    assert lat[(t > 51) & (t < 55)].min() == 1.0  # stuck from 40 s: latched (at 49.9 s)
+    assert lat[(t > 45) & (t < 50)].min() == 1.0  # stuck: latched
     period = 10.0  # retest_period's default: re-tested within a period of the latch
     assert np.all(lat[t > 55.0 + period] == 0.0)  # re-admitted after recovery and kept
     assert ds["diag_zeta_id_3"].values[t > 75].mean() > 0.8
@@ -250,7 +235,7 @@ def test_without_retest_the_latch_is_permanent():
                    controller="pefc-fa")
     ds = res.dataset
     t = ds["time"].values
-    assert ds["diag_latched_3"].values[t > 51].min() == 1.0
+    assert ds["diag_latched_3"].values[t > 45].min() == 1.0
     assert np.all(ds["command"].values[t > 56, 2] == 0.0)
 
 
@@ -671,20 +656,23 @@ def _bluerov2_realism(condition: str, run: int, **over):
 
 @pytest.mark.parametrize("run", [0, 2])
 def test_the_fallbacks_yaw_gain_decides_the_bluerov2_with_lagging_thrusters(run):
-    # docs/realism.md, "Robust survival" defaults: with everything on (model error, sensors,
-    # T200-like lag) the fallback on AOFC's gains loses the BlueROV2 unless the kinematic lag
-    # retune is on; on its own gains (the fourth session's) it needs the retune off; with
-    # PEFC's yaw delta in place of AOFC's yaw gain (x 16000 / 54960) it holds both
-    d = builtin_scenario("bluerov2").model_dump(mode="json")
-    fb = d["controller"]["pefc_fa"]["fault_aware"]["fallback_delta"]
-    pefc_yaw = {"controller.pefc_fa.fault_aware.fallback_delta": [fb[0], fb[1], fb[2] * 16000.0 / 54960.0]}
-    own = {"controller.pefc_fa.fault_aware.fallback_delta": [0.0, 0.0, 0.0]}
-    assert _bluerov2_realism("all-repaired", run) < 0.3
-    assert _bluerov2_realism("all", run) > 2.0
-    assert _bluerov2_realism("all", run, **own) < 0.3
-    assert _bluerov2_realism("all-repaired", run, **own) > 2.0
-    assert _bluerov2_realism("all", run, **pefc_yaw) < 0.3
-    assert _bluerov2_realism("all-repaired", run, **pefc_yaw) < 0.3
+    # docs/realism.md, "The fifth session's candidate defaults": with everything on (model
+    # error, sensors, T200-like lag) the fallback on its own gains (the default) holds the
+    # BlueROV2 without the kinematic lag retune and loses it with; on AOFC's gains M K (the
+    # BlueROV2's scaled, candidate B) the other way round; with PEFC's yaw delta in place of
+    # AOFC's yaw gain (candidate C) it holds both
+    scale = builtin_scenario("bluerov2").model_dump(mode="json")["controller"]["pefc_fa"]["delta"]
+    paper = builtin_scenario("paper").model_dump(mode="json")["controller"]["pefc_fa"]["delta"]
+    ratio = [s / p for s, p in zip(scale, paper, strict=True)]  # the scaling rule's, per axis
+    key = "controller.pefc_fa.fault_aware.fallback_delta"
+    b = {key: [r * g for r, g in zip(ratio, (4690.0, 5800.0, 54960.0), strict=True)]}
+    c = {key: [r * g for r, g in zip(ratio, (4690.0, 5800.0, 16000.0), strict=True)]}
+    assert _bluerov2_realism("all", run) < 0.3
+    assert _bluerov2_realism("all-repaired", run) > 2.0
+    assert _bluerov2_realism("all", run, **b) > 2.0
+    assert _bluerov2_realism("all-repaired", run, **b) < 0.3
+    assert _bluerov2_realism("all", run, **c) < 0.3
+    assert _bluerov2_realism("all-repaired", run, **c) < 0.3
 
 
 def test_a_partial_pefc_fa_table_is_read_on_pefc_fas_defaults():

@@ -51,8 +51,7 @@ from marine_ftc.report.html import Figure, Section, write_html
 from marine_ftc.scenario import builtin_scenario
 
 #: the suite's version: bump it with any change of what follows (parts, draws, thresholds)
-SUITE_VERSION = "4"  # 2: pefc-fa's defaults of issue 10; 3: its yaw delta and direction-keeping saturation;
-# 4: its 2 s identification memory and the fallback from 0.1 rad on AOFC's gains
+SUITE_VERSION = "3"  # 2: pefc-fa's defaults of issue 10; 3: its yaw delta and direction-keeping saturation
 #: controllers every scorecard carries, beside the ones named
 REFERENCE_CONTROLLERS = ("pefc", "aofc")
 DEFAULT_DRAWS = 50
@@ -64,9 +63,9 @@ PARTS = (*SCENARIOS, RANDOM_FAULTS)
 #: the identity (:meth:`Campaign.identity`) of every part of this suite version; a test holds
 #: them, so a change of a built-in scenario or of the random-fault example bumps the version
 SUITE_IDENTITIES = {
-    "paper": "850d3c241f4c40a9",
-    "paper-slow-contact": "032af3ae98d0759b",
-    RANDOM_FAULTS: "1ad8a81ebaa07919",
+    "paper": "5b93516dc133650e",
+    "paper-slow-contact": "f4e845effce56378",
+    RANDOM_FAULTS: "8832861876904b1b",
 }
 #: the metrics the card reports (median over bounded runs for the random faults)
 CARD_METRICS = (

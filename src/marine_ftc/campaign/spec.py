@@ -448,20 +448,13 @@ _LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.{k}" for c in ("pefc
                                          "fallback_rotation"))
 
 
-#: later keys whose default is not the value that reproduces the behaviour from before the key
-#: existed: they are dropped only at that value, so that a change of their default changes the
-#: identity (pefc-fa's fallback_delta: 0, its own gains, until the fifth session)
-_LATER_LEGACY_VALUES = {"controller.pefc_fa.fault_aware.fallback_delta": [0.0, 0.0, 0.0]}
-
-
 def _default_scenario_dump() -> dict:
     return Scenario(disturbance={"enabled": False}).model_dump(mode="json")
 
 
 def _drop_later_scenario_keys(base: dict) -> None:
     """Remove from a dumped base scenario every :data:`_LATER_SCENARIO_PATHS` entry that equals
-    the default -- or its :data:`_LATER_LEGACY_VALUES` entry, which a table without the key
-    does not (it runs with today's default) -- (in place)."""
+    the default (in place)."""
     defaults = _default_scenario_dump()
     for path in _LATER_SCENARIO_PATHS:
         *parents, leaf = path.split(".")
@@ -471,12 +464,8 @@ def _drop_later_scenario_keys(base: dict) -> None:
             if not isinstance(node, dict) or not isinstance(ref, dict):
                 break
         else:
-            if leaf not in node and leaf in ref and path in _LATER_LEGACY_VALUES:
-                node[leaf] = ref[leaf]  # a table without the key runs with today's default
-            if leaf in node and leaf in ref:
-                old = _LATER_LEGACY_VALUES.get(path, ref[leaf])
-                if node[leaf] == old:
-                    del node[leaf]
+            if leaf in node and leaf in ref and node[leaf] == ref[leaf]:
+                del node[leaf]
 
 
 # ----------------------------------------------------------------------------- loading

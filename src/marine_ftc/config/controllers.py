@@ -405,9 +405,8 @@ def _on_defaults(defaults: dict, given: dict, cls_name: str) -> dict:
 def pefc_fa_defaults() -> PEFCConfig:
     """PEFC-FA's defaults: PEFC's, with every fault-aware part on, the paper's zeta_hat term off
     (the allocation carries the faults), a quarter of the paper's surge and sway delta and half
-    its yaw delta, the trigger's absolute threshold 0.5, a 0.05 s compensation filter, an
-    infeasible demand met in its own direction, a 2 s identification memory and a fallback that
-    starts at 0.1 rad with AOFC's gains M K (docs/pefc_fa.md, "Robust survival")."""
+    its yaw delta, the trigger's absolute threshold 0.5, a 0.05 s compensation filter and an
+    infeasible demand met in its own direction (docs/pefc_fa.md)."""
     return PEFCConfig(
         delta=(3000.0, 2500.0, 8000.0),
         trigger=TriggerConfig(d=0.5, m=0.5),
@@ -415,9 +414,7 @@ def pefc_fa_defaults() -> PEFCConfig:
         fault_compensation=False,
         fault_aware=FaultAwareConfig(identification=True, allocation=True, dead_latch=True,
                                      observer_uses_identified=True, latch_retest=True,
-                                     fallback=True, saturation="direction", forgetting=0.995,
-                                     fallback_heading=0.1,
-                                     fallback_delta=(4690.0, 5800.0, 54960.0)))
+                                     fallback=True, saturation="direction"))
 
 
 # ----------------------------------------------------------------------------- the section
