@@ -585,29 +585,33 @@ def test_fallback_switches_off_change_nothing():
 
 
 
-def test_fallback_delta_is_the_control_laws_gain_while_the_fallback_runs():
+_GAINS = [9000.0, 7000.0, 20000.0]
+
+
+@pytest.mark.parametrize(("key", "same"), [
+    # fallback_delta = X is the control law's gain while the fallback runs: delta = X
+    ({"fallback_delta": _GAINS}, {"controller.pefc_fa.delta": _GAINS}),
+    # fallback_rotation is the kinematic law while it runs: law = "rotation"
+    ({"fallback_rotation": True}, {"controller.kinematic.law": "rotation"}),
+])
+def test_a_fallback_key_acts_exactly_while_the_fallback_runs(key, same):
     # a threshold no error stays below: the fallback runs from the first sample to the end, so
-    # fallback_delta = X must give bit for bit the run with delta = X; outside it delta acts
-    always = {"simulation.duration": 45.0, "controller.pefc_fa.fault_aware.fallback_position": 1e-9,
-              "controller.pefc_fa.fault_aware.fallback_hold": 100.0}
-    gains = [9000.0, 7000.0, 20000.0]
-    a = simulate(_paper(**always, **{"controller.pefc_fa.fault_aware.fallback_delta": gains}),
-                 controller="pefc-fa", record_scenario=False).dataset
-    b = simulate(_paper(**always, **{"controller.pefc_fa.delta": gains,
-                                     "controller.pefc_fa.fault_aware.fallback_delta": [0.0, 0.0, 0.0]}),
-                 controller="pefc-fa", record_scenario=False).dataset
+    # the key must give bit for bit the run with its equivalent set for the whole run
+    fa = "controller.pefc_fa.fault_aware."
+    always = {"simulation.duration": 45.0, fa + "fallback_position": 1e-9, fa + "fallback_hold": 100.0}
+    with_key = {fa + k: v for k, v in key.items()}
+
+    def run(**over):
+        return simulate(_paper(**over), controller="pefc-fa", record_scenario=False).dataset
+
+    a, b, c = run(**always, **with_key), run(**always, **same), run(**always)
     assert np.all(a["diag_allocation_status"].values == 3)
     for name in ("e1", "e2", "e3", "command_raw"):
         np.testing.assert_array_equal(a[name].values, b[name].values)
-    c = simulate(_paper(**always, **{"controller.pefc_fa.fault_aware.fallback_delta": [0.0, 0.0, 0.0]}),
-                 controller="pefc-fa", record_scenario=False).dataset
-    assert not np.array_equal(a["e3"].values, c["e3"].values)
-    # without a fallback the key changes nothing
+    assert not np.array_equal(a["command_raw"].values, c["command_raw"].values)
+    # the default thresholds never start the fallback in paper's first 45 s: the key changes nothing
     short = {"simulation.duration": 45.0}
-    d = simulate(_paper(**short, **{"controller.pefc_fa.fault_aware.fallback_delta": gains}),
-                 controller="pefc-fa", record_scenario=False).dataset
-    e = simulate(_paper(**short), controller="pefc-fa", record_scenario=False).dataset
-    np.testing.assert_array_equal(d["e3"].values, e["e3"].values)
+    np.testing.assert_array_equal(run(**short, **with_key)["e3"].values, run(**short)["e3"].values)
 
 
 def test_negative_fallback_delta_is_refused_by_check_and_run_alike(tmp_path):
@@ -616,27 +620,6 @@ def test_negative_fallback_delta_is_refused_by_check_and_run_alike(tmp_path):
     d["controller"]["pefc_fa"]["fault_aware"]["fallback_delta"] = [1.0, 1.0, -1.0]
     d["controller"]["name"] = "pefc-fa"
     assert_check_and_run_refuse(tmp_path, d, "controller.pefc_fa.fault_aware.fallback_delta[2]")
-
-
-def test_fallback_rotation_is_the_rotation_law_while_the_fallback_runs():
-    # the fallback on from the first sample to the end: fallback_rotation must give bit for bit
-    # the run with [controller.kinematic] law = "rotation"; the kinematic state is untouched
-    always = {"simulation.duration": 45.0, "controller.pefc_fa.fault_aware.fallback_position": 1e-9,
-              "controller.pefc_fa.fault_aware.fallback_hold": 100.0}
-    a = simulate(_paper(**always, **{"controller.pefc_fa.fault_aware.fallback_rotation": True}),
-                 controller="pefc-fa", record_scenario=False).dataset
-    b = simulate(_paper(**always, **{"controller.kinematic.law": "rotation"}), controller="pefc-fa",
-                 record_scenario=False).dataset
-    c = simulate(_paper(**always), controller="pefc-fa", record_scenario=False).dataset
-    for name in ("e1", "e2", "e3", "command_raw"):
-        np.testing.assert_array_equal(a[name].values, b[name].values)
-    assert not np.array_equal(a["command_raw"].values, c["command_raw"].values)
-    # no fallback on the fault-free paper run: the key changes nothing
-    short = {"simulation.duration": 45.0}
-    d = simulate(_paper(**short, **{"controller.pefc_fa.fault_aware.fallback_rotation": True}),
-                 controller="pefc-fa", record_scenario=False).dataset
-    e = simulate(_paper(**short), controller="pefc-fa", record_scenario=False).dataset
-    np.testing.assert_array_equal(d["e3"].values, e["e3"].values)
 
 
 def _bluerov2_realism(condition: str, run: int, **over):
