@@ -15,7 +15,7 @@ compare --recheck``); survival as in a campaign (bounded, steady RMS position < 
 
 ``--set fault_aware.forgetting=0.99`` (repeatable; dotted key under the controller's section,
 JSON value) measures a variant. Prints the held copies in all, per draw, and the draws never
-held. Tuning draws only: the held-out seeds (2, 3, 5) are not among them.
+held. Tuning draws only: the held-out seeds (2, 3, 5, 7) are not among them.
 """
 
 from __future__ import annotations
