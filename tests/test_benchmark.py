@@ -264,11 +264,11 @@ def test_compare_recheck_reports_what_the_copies_do(tmp_path):
     out = tmp_path / "out"
     r = CliRunner().invoke(app, ["campaign", str(camp_file), "--out", str(out), "--workers", "0"])
     assert r.exit_code == 0, r.output
-    # make run 1 a regression by hand: pefc's row says lost
+    # make run 1 a regression by hand: pefc's row says lost (the copies on a pool of 2 processes)
     runs = pd.read_parquet(out / "runs.parquet")
     runs.loc[(runs.run == 1) & (runs.controller == "pefc"), "rms_position_error_steady"] = 9.0
     runs.to_parquet(out / "runs.parquet")
-    r = CliRunner().invoke(app, ["campaign", "compare", str(out), "--recheck", "2", "--workers", "0"])
+    r = CliRunner().invoke(app, ["campaign", "compare", str(out), "--recheck", "2", "--workers", "2"])
     assert r.exit_code == 0, r.output
     summary = json.loads((out / "summary.json").read_text())
     (reg,) = summary["regressions"]
