@@ -16,6 +16,11 @@ compare --recheck``); survival as in a campaign (bounded, steady RMS position < 
 ``--set fault_aware.forgetting=0.99`` (repeatable; dotted key under the controller's section,
 JSON value) measures a variant. Prints the held copies in all, per draw, and the draws never
 held. Tuning draws only: the held-out seeds (2, 3, 5, 7) are not among them.
+
+``--draws 7:121,7:373`` replaces the list (campaign seed:run): the held-out copies of
+``docs/pefc_fa.md`` ("Robust survival") are
+
+    python benchmarks/bench_hard_draws.py --draws 3:35,3:81,5:5,5:230,7:121,7:126,7:215,7:373,7:83,7:322
 """
 
 from __future__ import annotations
@@ -47,10 +52,10 @@ def _plan(seed: int) -> CampaignPlan:
     return CampaignPlan(validate_campaign(data))
 
 
-def tasks(controller: str, copies: int, sets: dict[str, object]) -> list:
-    plans = {seed: _plan(seed) for seed in {s for s, _ in HARD}}
+def tasks(controller: str, copies: int, sets: dict[str, object], draws=HARD) -> list:
+    plans = {seed: _plan(seed) for seed in {s for s, _ in draws}}
     out = []
-    for seed, run in HARD:
+    for seed, run in draws:
         for k in range(copies):
             d = perturbed_scenario(plans[seed], run, controller, k)
             for key, value in sets.items():
@@ -65,21 +70,24 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--controller", default="pefc-fa")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    ap.add_argument("--draws", default="", metavar="SEED:RUN,...", help="other draws than the hard tuning ones")
     args = ap.parse_args()
     sets = {k: json.loads(v) for k, v in (s.split("=", 1) for s in args.set)}
-    work = tasks(args.controller, args.copies, sets)
+    draws = tuple(tuple(int(x) for x in d.split(":")) for d in args.draws.split(",")) if args.draws else HARD
+    work = tasks(args.controller, args.copies, sets, draws)
     t0 = time.perf_counter()
     if args.workers > 1:
         with ProcessPoolExecutor(args.workers) as pool:
             held = list(pool.map(copy_held, work, chunksize=args.copies))
     else:
         held = [copy_held(t) for t in work]
-    per = [sum(held[i * args.copies:(i + 1) * args.copies]) for i in range(len(HARD))]
+    per = [sum(held[i * args.copies:(i + 1) * args.copies]) for i in range(len(draws))]
     label = " ".join(args.set) or "defaults"
-    print(f"{args.controller} ({label}): held {sum(per)}/{len(held)} copies of {len(HARD)} hard "
-          f"tuning draws ({time.perf_counter() - t0:.0f} s)")
-    print("  per draw (seed:run=held):", " ".join(f"{s}:{r}={n}" for (s, r), n in zip(HARD, per, strict=True)))
-    print("  never held:", ", ".join(f"{s}:{r}" for (s, r), n in zip(HARD, per, strict=True) if n == 0) or "none")
+    which = "hard tuning draws" if draws == HARD else "draws"
+    print(f"{args.controller} ({label}): held {sum(per)}/{len(held)} copies of {len(draws)} {which} "
+          f"({time.perf_counter() - t0:.0f} s)")
+    print("  per draw (seed:run=held):", " ".join(f"{s}:{r}={n}" for (s, r), n in zip(draws, per, strict=True)))
+    print("  never held:", ", ".join(f"{s}:{r}" for (s, r), n in zip(draws, per, strict=True) if n == 0) or "none")
 
 
 if __name__ == "__main__":
