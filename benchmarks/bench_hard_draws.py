@@ -35,6 +35,7 @@ from marine_ftc.campaign import EXAMPLES, set_path
 from marine_ftc.campaign.load import validate_campaign
 from marine_ftc.campaign.plan import CampaignPlan
 from marine_ftc.campaign.recheck import copy_held, perturbed_scenario
+from marine_ftc.config.controllers import controller_entry
 
 #: (campaign seed, run) of the hard tuning draws (module docstring)
 HARD = (
@@ -43,7 +44,6 @@ HARD = (
     (12, 110), (12, 147), (12, 188), (12, 237), (12, 240), (12, 245), (12, 279), (12, 284),
     (12, 291), (12, 306), (12, 327), (12, 336), (12, 359), (12, 388),
 )
-_SECTION = {"pefc-fa": "pefc_fa", "pefc": "pefc", "pfc": "pefc", "aofc": "aofc", "baseline": "baseline"}
 
 
 def _plan(seed: int) -> CampaignPlan:
@@ -59,7 +59,7 @@ def tasks(controller: str, copies: int, sets: dict[str, object], draws=HARD) -> 
         for k in range(copies):
             d = perturbed_scenario(plans[seed], run, controller, k)
             for key, value in sets.items():
-                set_path(d, f"controller.{_SECTION[controller]}.{key}", value)
+                set_path(d, f"controller.{controller_entry(controller).section}.{key}", value)
             out.append((d, controller, None, plans[seed].campaign.survival_threshold))
     return out
 

@@ -37,13 +37,13 @@ from marine_ftc.campaign import EXAMPLES, set_path
 from marine_ftc.campaign.feasibility import feasibility_class
 from marine_ftc.campaign.load import validate_campaign
 from marine_ftc.campaign.plan import CampaignPlan
+from marine_ftc.config.controllers import controller_entry
 from marine_ftc.lower_bound import heading_step_bound, reference_heading_steps
 from marine_ftc.scenario import builtin_scenario, validate_scenario
 from marine_ftc.simulate import simulate
 
 _EXAMPLE = "random-faults"
 WINDOW = 3.0  # s after each step (heading_step_bound's default window)
-_SECTION = {"pefc-fa": "pefc_fa", "pefc": "pefc", "pfc": "pefc", "aofc": "aofc", "baseline": "baseline"}
 
 
 def _with(scenario, controller: str, sets: dict[str, object]):
@@ -51,7 +51,7 @@ def _with(scenario, controller: str, sets: dict[str, object]):
         return scenario
     d = scenario.model_dump(mode="json")
     for key, value in sets.items():
-        set_path(d, f"controller.{_SECTION[controller]}.{key}", value)
+        set_path(d, f"controller.{controller_entry(controller).section}.{key}", value)
     return validate_scenario(d)
 
 

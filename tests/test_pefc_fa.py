@@ -584,7 +584,6 @@ def test_fallback_switches_off_change_nothing():
         np.testing.assert_array_equal(a, b)
 
 
-
 _GAINS = [9000.0, 7000.0, 20000.0]
 
 
