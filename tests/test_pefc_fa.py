@@ -613,6 +613,73 @@ def test_a_fallback_key_acts_exactly_while_the_fallback_runs(key, same):
     np.testing.assert_array_equal(run(**short, **with_key)["e3"].values, run(**short)["e3"].values)
 
 
+def test_the_aofc_fallback_commands_what_aofc_commands():
+    # fallback_law = "aofc" with a threshold no error stays below: the fallback runs from the
+    # first sample, and pefc-fa commands AOFC's law -- AOFC's own run, to rounding (P^-1 then
+    # P, Eq. 15) -- updating every thruster at every sample
+    fa = "controller.pefc_fa.fault_aware."
+    over = {"simulation.duration": 45.0, fa + "fallback_law": "aofc", fa + "fallback_position": 1e-9,
+            fa + "fallback_hold": 100.0}
+    a = simulate(_paper(**over), controller="pefc-fa", record_scenario=False).dataset
+    b = simulate(_paper(**over), controller="aofc", record_scenario=False).dataset
+    assert np.all(a["diag_allocation_status"].values == 3)
+    assert np.all(a["diag_n_events"].values == 4)
+    np.testing.assert_allclose(a["command_raw"].values, b["command_raw"].values, rtol=1e-6, atol=1e-6)
+    np.testing.assert_allclose(a["e1"].values, b["e1"].values, rtol=0, atol=1e-9)
+    # its gains are fallback_aofc's, not [controller.aofc]'s
+    c = simulate(_paper(**over, **{fa + "fallback_aofc.surface_gain": [4.0, 4.0, 4.0]}), controller="pefc-fa",
+                 record_scenario=False).dataset
+    assert not np.allclose(c["command_raw"].values, a["command_raw"].values, rtol=1e-3, atol=1e-3)
+
+
+def test_the_aofc_fallback_acts_only_while_the_fallback_runs():
+    # paper's first 45 s never start the fallback: the AOFC law runs alongside (its gains
+    # adapt) and the commands are bit for bit those of the default law
+    short = {"simulation.duration": 45.0}
+    fa = "controller.pefc_fa.fault_aware."
+    a = simulate(_paper(**short, **{fa + "fallback_law": "aofc"}), controller="pefc-fa",
+                 record_scenario=False).dataset
+    b = simulate(_paper(**short, **{fa + "fallback_law": "pefc"}), controller="pefc-fa",
+                 record_scenario=False).dataset
+    assert not np.any(a["diag_allocation_status"].values == 3)
+    np.testing.assert_array_equal(a["command_raw"].values, b["command_raw"].values)
+
+
+def test_a_fallback_after_settling_ignores_the_start_transient_only():
+    # paper starts 0.5 m off and the error peaks at ~0.75 m in the first seconds: a 0.5 m
+    # threshold starts the fallback there; after_settling waits until both errors have been
+    # below half the thresholds, and the 45 s then never need it
+    fa = "controller.pefc_fa.fault_aware."
+    short = {"simulation.duration": 45.0, fa + "fallback_position": 0.5}
+
+    def status(**over):
+        ds = simulate(_paper(**short, **over), controller="pefc-fa", record_scenario=False).dataset
+        return ds["time"].values, ds["diag_allocation_status"].values == 3
+
+    t, on = status()
+    assert on[t < 5.0].any()
+    _, on = status(**{fa + "fallback_after_settling": True})
+    assert not on.any()
+    # a later loss of tracking still starts it, at the same sample: run 229's heading error
+    # passes 0.2 rad at 119.6 s
+    t, on, _, _ = _fb(_RUN_229, 145.0, fallback_heading=0.2)
+    t2, on2, _, _ = _fb(_RUN_229, 145.0, fallback_heading=0.2, fallback_after_settling=True)
+    assert _first(t2, on2, 100.0) == _first(t, on, 100.0) == pytest.approx(119.6, abs=0.1)
+    np.testing.assert_array_equal(on2, on)
+
+
+def test_bad_fallback_aofc_gains_are_refused_by_check_and_run_alike(tmp_path):
+    d = tomlkit.parse(to_toml(builtin_scenario("calm"))).unwrap()
+    d["simulation"].update(duration=2.0, transient=0.0)
+    d["controller"]["pefc_fa"]["fault_aware"]["fallback_law"] = "aofc"
+    d["controller"]["pefc_fa"]["fault_aware"]["fallback_aofc"]["adaptation_rate"] = [1e6, 1.0, 1.0, 1.0]
+    d["controller"]["name"] = "pefc-fa"
+    assert_check_and_run_refuse(tmp_path, d, "controller.pefc_fa.fault_aware.fallback_aofc.adaptation_rate[0]")
+    d["controller"]["pefc_fa"]["fault_aware"]["fallback_aofc"]["adaptation_rate"] = [1.0, 1.0, 1.0, 1.0]
+    d["controller"]["pefc_fa"]["fault_aware"]["fallback_law"] = "sliding"
+    assert_check_and_run_refuse(tmp_path, d, "controller.pefc_fa.fault_aware.fallback_law")
+
+
 def test_negative_fallback_delta_is_refused_by_check_and_run_alike(tmp_path):
     d = tomlkit.parse(to_toml(builtin_scenario("calm"))).unwrap()
     d["simulation"].update(duration=2.0, transient=0.0)

@@ -446,6 +446,10 @@ _LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.{k}" for c in ("pefc
                                for k in ("fallback_every_sample", "fallback_sustained",
                                          "fallback_sustained_level", "fallback_delta",
                                          "fallback_rotation"))
+# PEFC-FA's AOFC fallback (docs/pefc_fa.md, "The AOFC fallback", sixth session)
+_LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.{k}" for c in ("pefc", "pefc_fa")
+                               for k in ("fallback_law", "fallback_aofc", "fallback_after_settling",
+                                         "fallback_rotation_cos"))
 
 
 def _default_scenario_dump() -> dict:

@@ -311,6 +311,21 @@ class FaultAwareConfig(BaseModel):
         default=False,
         description="while the fallback runs, the kinematic law is the rotation form (Y_d = R^T (dp_d/dt - K e), "
         "not singular at psi = +-90 deg) instead of Eqs. 5-6")
+    fallback_rotation_cos: float = Field(
+        default=1.0, gt=0, le=1,
+        description="with fallback_rotation: the rotation form only while |cos psi| <= this (1: all the "
+        "fallback; 0.5: |psi| >= 60 deg, near the singularity of Eqs. 5-6 at +-90 deg)")
+    fallback_law: Literal["pefc", "aofc"] = Field(
+        default="pefc",
+        description="the law while the fallback runs: pefc (Eq. 44 on G^+, fallback_delta's gains) or aofc "
+        "(AOFC's law with fallback_aofc's gains, a command update every sample; its adaptive gains learn "
+        "all along)")
+    fallback_after_settling: bool = Field(
+        default=False,
+        description="the fallback starts only once both tracking errors have first settled below half its "
+        "thresholds: the start transient (the initial offset) is not a fault")
+    fallback_aofc: AOFCConfig = Field(
+        default_factory=AOFCConfig, description="AOFC's gains for fallback_law = aofc ([controller.aofc]'s defaults)")
     regression_filter: float = Field(
         default=0.0, ge=0,
         description="s, low-pass applied to both sides of the identification's regression (0: one-sample differences)")
@@ -369,6 +384,8 @@ class PEFCConfig(_RenamedKeys):
         for j, g in enumerate(self.fault_aware.fallback_delta):
             if g < 0:
                 out.append((f"fault_aware.fallback_delta[{j}]", f"must be >= 0 (got {g})"))
+        out += [(f"fault_aware.fallback_aofc.{field}", problem) for field, problem
+                in self.fault_aware.fallback_aofc.problems(n_thrusters, sample_time)]
         if len(set(self.fault_aware.priority)) != 3:
             out.append(("fault_aware.priority", "must name surge, sway and yaw once each"))
         return out

@@ -89,25 +89,22 @@ _P_SIGNATURE = AOFC_PARAMS.signature
 _S_SIGNATURE = AOFC_STATE.signature
 
 
-@njit(cache=True)
-def aofc_step(p, s, t, x, ref, cmd, diag):
-    """One AOFC sample: fill ``cmd`` (n, saturated) and ``diag`` (DIAGNOSTICS); update ``s``."""
-    if not packed_for(p, s, _P_SIGNATURE, _S_SIGNATURE):
-        return STATUS_BAD_LAYOUT
+@njit(cache=True, inline="always")
+def aofc_law(p, s, x, kin, i_k_s, rho0, eps, i_rate, i_leak, model_compensation, i_kh, cmd, f, tau):
+    """AOFC's law on the kinematic outputs ``kin``: fill ``cmd`` (n, saturated), ``f`` and
+    ``tau`` (3, the nominal force); adapt the gains ``s[i_kh:i_kh + 4]`` over the sample.
+
+    The gains are read at the offsets given (``i_k_s``: K, ``i_rate``: gamma, ``i_leak``:
+    sigma), so that AOFC's kernel and PEFC-FA's AOFC fallback (``fault_aware.fallback_law``)
+    run the same law on their own packed arrays. Returns ``(kappa, |s|)``.
+    """
     n = int(value(p, HP.n))
     ts = value(p, HP.sample_time)
     plant = view(p, HP.plant)
     i_theta_max = at(p, HP.theta_max)
     i_g_pinv = at(p, HP.g_pinv)
     i_g = at(p, HP.g)
-    i_k_s = at(p, P.surface_gain)
-    acc = view(s, S.scratch_acc)
-    kin = view(s, S.scratch_kin)
-    f = view(s, S.scratch_f)
-    tau = view(s, S.scratch_tau)
-    # body accelerations for dY_d/dt: backward difference of the measured velocity
-    kinematic_step(p, s, x, ref, acc, kin)  # Eqs. 2, 5-7
-    if flag(p, P.model_compensation):
+    if model_compensation:
         hydrodynamic_forces(x[3], x[4], x[5], plant, f)
     else:
         f[0] = 0.0
@@ -127,7 +124,6 @@ def aofc_step(p, s, t, x, ref, cmd, diag):
     phi0 = 1.0
     phi1 = y_norm
     phi2 = y2
-    i_kh = at(s, S.k_hat)
     # nominal allocation G^+ tau_n into cmd; phi3 = |sat(G^+ tau_n)| / |theta_max|: the
     # multiplicative faults can only remove thrust the saturated thrusters could have given
     phi3 = 0.0
@@ -143,7 +139,7 @@ def aofc_step(p, s, t, x, ref, cmd, diag):
         phi3 += c * c
     phi3 = math.sqrt(phi3 / tm2)
     kappa = s[i_kh] * phi0 + s[i_kh + 1] * phi1 + s[i_kh + 2] * phi2 + s[i_kh + 3] * phi3
-    gain = kappa / (value(p, P.rho0) * (s_norm + value(p, P.boundary_layer)))
+    gain = kappa / (rho0 * (s_norm + eps))
     for i in range(n):
         r = 0.0
         for a in range(3):
@@ -151,11 +147,26 @@ def aofc_step(p, s, t, x, ref, cmd, diag):
         lim = p[i_theta_max + i]
         cmd[i] = min(max(cmd[i] - gain * r, -lim), lim)
     # sigma-modified adaptive laws, Euler over the sample (gamma sigma Ts < 1 is checked)
-    i_rate = at(p, P.adaptation_rate)
-    i_leak = at(p, P.leakage)
     for j in range(N_REGRESSORS):
         ph = phi0 if j == 0 else (phi1 if j == 1 else (phi2 if j == 2 else phi3))
         s[i_kh + j] += ts * p[i_rate + j] * (s_norm * ph - p[i_leak + j] * s[i_kh + j])
+    return kappa, s_norm
+
+
+@njit(cache=True)
+def aofc_step(p, s, t, x, ref, cmd, diag):
+    """One AOFC sample: fill ``cmd`` (n, saturated) and ``diag`` (DIAGNOSTICS); update ``s``."""
+    if not packed_for(p, s, _P_SIGNATURE, _S_SIGNATURE):
+        return STATUS_BAD_LAYOUT
+    acc = view(s, S.scratch_acc)
+    kin = view(s, S.scratch_kin)
+    f = view(s, S.scratch_f)
+    tau = view(s, S.scratch_tau)
+    # body accelerations for dY_d/dt: backward difference of the measured velocity
+    kinematic_step(p, s, x, ref, acc, kin)  # Eqs. 2, 5-7
+    kappa, s_norm = aofc_law(p, s, x, kin, at(p, P.surface_gain), value(p, P.rho0),
+                             value(p, P.boundary_layer), at(p, P.adaptation_rate), at(p, P.leakage),
+                             flag(p, P.model_compensation), at(s, S.k_hat), cmd, f, tau)
     put_field(diag, p, D.k_hat, s, S.k_hat)
     put(diag, p, D.kappa_hat, kappa)
     put(diag, p, D.s_norm, s_norm)

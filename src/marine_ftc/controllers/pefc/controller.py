@@ -82,6 +82,14 @@ def _fault_aware_values(fa: FaultAwareConfig, ts: float) -> dict[str, object]:
         "fa_fb_sustained_level": fa.fallback_sustained_level,
         "fa_fallback_delta": fa.fallback_delta,
         "fa_fb_rotation": _flag(fa.fallback_rotation),
+        "fa_fb_rotation_cos": fa.fallback_rotation_cos,
+        "fa_fb_after_settling": _flag(fa.fallback_after_settling),
+        "fa_fb_aofc": _flag(fa.fallback_law == "aofc"),
+        "fa_aofc_surface_gain": fa.fallback_aofc.surface_gain, "fa_aofc_rho0": fa.fallback_aofc.rho0,
+        "fa_aofc_boundary_layer": fa.fallback_aofc.boundary_layer,
+        "fa_aofc_adaptation_rate": fa.fallback_aofc.adaptation_rate,
+        "fa_aofc_leakage": fa.fallback_aofc.leakage,
+        "fa_aofc_model_compensation": _flag(fa.fallback_aofc.model_compensation),
     }
 
 
@@ -120,7 +128,8 @@ def pefc_state0(cfg: PEFCConfig, ctx: ControlContext) -> dict[str, object]:
     rls_theta = np.zeros(m)
     rls_theta[:n] = 1.0  # identified effectiveness starts healthy, no bias
     return {"theta_hat": np.full(3, float(cfg.theta_hat0)), "zeta_hat": np.full(n, float(cfg.zeta_hat0)),
-            "rls_theta": rls_theta, "rls_P": np.eye(m) * cfg.fault_aware.p0}
+            "rls_theta": rls_theta, "rls_P": np.eye(m) * cfg.fault_aware.p0,
+            "aofc_k_hat": cfg.fault_aware.fallback_aofc.initial_gain}
 
 
 class PEFCController(CompiledController):

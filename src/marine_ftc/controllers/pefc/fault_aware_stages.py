@@ -196,7 +196,8 @@ def fallback_supervisor(p, s, e):
     identification restarts from healthy -- and ends after ``fallback_hold`` samples with both
     errors below half their thresholds. With ``fa_fb_sustained`` it also starts when the errors,
     low-passed over ``fallback_sustained`` s, exceed ``fallback_sustained_level`` x the
-    thresholds. Returns True while it runs."""
+    thresholds. With ``fa_fb_after_settling`` it starts only once both errors have first been
+    below half the thresholds. Returns True while it runs."""
     n = int(value(p, HP.n))
     pos = value(p, P.fa_fallback_position)
     head = value(p, P.fa_fallback_heading)
@@ -212,6 +213,11 @@ def fallback_supervisor(p, s, e):
         ef[1] += a * (eh - ef[1])
         level = value(p, P.fa_fb_sustained_level)
         start = start or ef[0] > level * pos or ef[1] > level * head
+    if flag(p, P.fa_fb_after_settling):  # the start transient is not a fault
+        settled = view(s, S.fb_settled)
+        if ep < 0.5 * pos and eh < 0.5 * head:
+            settled[0] = 1.0
+        start = start and settled[0] > 0.0
     if fb[0] == 0.0:
         if start:
             fb[0] = 1.0

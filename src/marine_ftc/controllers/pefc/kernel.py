@@ -15,18 +15,21 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from marine_ftc.controllers.aofc import aofc_law
 from marine_ftc.controllers.kinematic import KIN_SIZE, Kin, kinematic_rotation, kinematic_step
 from marine_ftc.controllers.layout import (
     HP,
     KS,
     STATUS_BAD_LAYOUT,
     STATUS_OK,
+    at,
     flag,
     packed_for,
     put,
     put_array,
     put_field,
     value,
+    view,
 )
 from marine_ftc.controllers.pefc.fault_aware_stages import (
     effective_zeta,
@@ -48,6 +51,7 @@ from marine_ftc.controllers.pefc.stages import (
     projection,
     virtual_input,
 )
+from marine_ftc.controllers.projection import log_projection_inverse
 
 KIND = 1
 P = PEFC_PARAMS.Index
@@ -78,7 +82,8 @@ def pefc_step(p, s, t, x, ref, cmd, diag):
         if fallback:
             for i in range(n):
                 zeta_eff[i] = 1.0
-            if flag(p, P.fa_fb_rotation):  # the kinematic law that is not singular at +-pi/2
+            if flag(p, P.fa_fb_rotation) and abs(np.cos(x[2])) <= value(p, P.fa_fb_rotation_cos):
+                # the kinematic law that is not singular at +-pi/2
                 kinematic_rotation(p, x, ref, acc, kin)
     delta = np.zeros(3)
     w = np.zeros(3)
@@ -89,13 +94,27 @@ def pefc_step(p, s, t, x, ref, cmd, diag):
     tau = np.zeros(3)
     control_law(p, s, kin, phi, tau, fallback)  # Eq. 44, force
     law = np.zeros(n)
-    if flag(p, P.fa_allocation) and not fallback:
+    aofc_fallback = identification and flag(p, P.fa_fb_aofc)
+    if aofc_fallback:  # AOFC's law runs every sample, so its adaptive gains are warm when needed
+        aofc_cmd = np.zeros(n)
+        aofc_law(p, s, x, kin, at(p, P.fa_aofc_surface_gain), value(p, P.fa_aofc_rho0),
+                 value(p, P.fa_aofc_boundary_layer), at(p, P.fa_aofc_adaptation_rate),
+                 at(p, P.fa_aofc_leakage), flag(p, P.fa_aofc_model_compensation),
+                 at(s, S.aofc_k_hat), aofc_cmd, np.zeros(3), np.zeros(3))
+    if fallback and aofc_fallback:  # its command, realised exactly through P^-1 (Eq. 15)
+        alloc_status = 3
+        theta_max = view(p, HP.theta_max)
+        for i in range(n):
+            law[i] = log_projection_inverse(aofc_cmd[i], theta_max[i])
+    elif flag(p, P.fa_allocation) and not fallback:
         alloc_status = fault_aware_allocation(p, s, zeta_eff, tau, law)
     else:
         alloc_status = 3 if fallback else 0
         virtual_input(p, s, tau, law)  # Eq. 44, virtual input (G+)
     events = np.zeros(n)
-    if fallback and flag(p, P.fa_fb_every_sample) and value(s, S.fb_calm) == 0.0:  # error still large
+    if fallback and aofc_fallback:  # AOFC updates at every sample
+        n_ev = update_every_sample(s, law, events)
+    elif fallback and flag(p, P.fa_fb_every_sample) and value(s, S.fb_calm) == 0.0:  # error still large
         n_ev = update_every_sample(s, law, events)
     else:
         n_ev = event_trigger(p, s, law, events, first)  # Eqs. 47-48
