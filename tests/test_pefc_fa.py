@@ -613,6 +613,25 @@ def test_a_fallback_key_acts_exactly_while_the_fallback_runs(key, same):
     np.testing.assert_array_equal(run(**short, **with_key)["e3"].values, run(**short)["e3"].values)
 
 
+def test_fallback_rotation_cos_keeps_eqs_5_6_away_from_the_singularity():
+    # the fallback from the first sample; paper's heading stays within ~0.6 rad of 0, where
+    # |cos psi| > 0.8: with fallback_rotation_cos = 0.5 the rotation form never applies (bit
+    # for bit the run without fallback_rotation), with 1.0 (the default) it always does
+    fa = "controller.pefc_fa.fault_aware."
+    always = {"simulation.duration": 45.0, fa + "fallback_position": 1e-9, fa + "fallback_hold": 100.0}
+
+    def e3(**over):
+        ds = simulate(_paper(**always, **over), controller="pefc-fa", record_scenario=False).dataset
+        return ds["e3"].values, ds["psi"].values
+
+    plain, psi = e3()
+    assert np.abs(np.cos(psi)).min() > 0.5
+    gated, _ = e3(**{fa + "fallback_rotation": True, fa + "fallback_rotation_cos": 0.5})
+    np.testing.assert_array_equal(gated, plain)
+    rotated, _ = e3(**{fa + "fallback_rotation": True})
+    assert not np.array_equal(rotated, plain)
+
+
 def test_the_aofc_fallback_commands_what_aofc_commands():
     # fallback_law = "aofc" with a threshold no error stays below: the fallback runs from the
     # first sample, and pefc-fa commands AOFC's law -- AOFC's own run, to rounding (P^-1 then
