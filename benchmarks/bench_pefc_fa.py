@@ -23,6 +23,9 @@ KEYS = ("thrust_applied_total", "thrust_command_total", "update_frequency",
         "rms_position_error_steady", "rms_heading_error_steady", "saturated_share_steady")
 
 #: the fifth session's candidate defaults B and C (docs/pefc_fa.md, "Robust survival"), not kept
+#: the sixth session's candidate: AOFC's law in a fallback from 0.5 m, armed once settled
+_AOFC_FALLBACK = {"fault_aware.fallback_law": "aofc", "fault_aware.fallback_after_settling": True,
+                  "fault_aware.fallback_position": 0.5}
 _B = {"fault_aware.forgetting": 0.995, "fault_aware.fallback_heading": 0.1,
       "fault_aware.fallback_delta": [4690.0, 5800.0, 54960.0]}
 _C = {**_B, "fault_aware.fallback_delta": [4690.0, 5800.0, 16000.0]}
@@ -66,6 +69,9 @@ ABLATION = (
     ("candidate B: all three (on)", _B),
     ("candidate C: B with PEFC's yaw delta in the fallback (on)", _C),
     ("fallback_rotation (on)", {"fault_aware.fallback_rotation": True}),
+    # the AOFC fallback (docs/pefc_fa.md, "The AOFC fallback", sixth session; off by default)
+    ("fallback on AOFC's law (on)", {"fault_aware.fallback_law": "aofc"}),
+    ("AOFC fallback from 0.5 m after settling (on)", _AOFC_FALLBACK),
 )
 
 
