@@ -15,7 +15,8 @@ compare --recheck``); survival as in a campaign (bounded, steady RMS position < 
 
 ``--set fault_aware.forgetting=0.99`` (repeatable; dotted key under the controller's section,
 JSON value) measures a variant. Prints the held copies in all, per draw, and the draws never
-held. Tuning draws only: the held-out seeds (2, 3, 5, 7) are not among them.
+held. Tuning draws only: the held-out seeds (2, 3, 5, 7, 9, 13) are not among them; the next
+held-out report needs a seed not yet run (docs/pefc_fa.md, "The AOFC fallback").
 
 ``--draws 7:121,7:373`` replaces the list (campaign seed:run): the held-out copies of
 ``docs/pefc_fa.md`` ("Robust survival") are
