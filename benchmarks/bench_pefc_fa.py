@@ -23,12 +23,12 @@ KEYS = ("thrust_applied_total", "thrust_command_total", "update_frequency",
         "rms_position_error_steady", "rms_heading_error_steady", "saturated_share_steady")
 
 #: the fifth session's candidate defaults B and C (docs/pefc_fa.md, "Robust survival"), not kept
-#: the sixth session's candidate: AOFC's law in a fallback from 0.5 m, armed once settled
-_AOFC_FALLBACK = {"fault_aware.fallback_law": "aofc", "fault_aware.fallback_after_settling": True,
-                  "fault_aware.fallback_position": 0.5}
 _B = {"fault_aware.forgetting": 0.995, "fault_aware.fallback_heading": 0.1,
       "fault_aware.fallback_delta": [4690.0, 5800.0, 54960.0]}
 _C = {**_B, "fault_aware.fallback_delta": [4690.0, 5800.0, 16000.0]}
+#: the sixth session's candidate: AOFC's law in a fallback from 0.5 m, armed once settled
+_AOFC_FALLBACK = {"fault_aware.fallback_law": "aofc", "fault_aware.fallback_after_settling": True,
+                  "fault_aware.fallback_position": 0.5}
 
 ABLATION = (
     ("full PEFC-FA", {}),

@@ -701,6 +701,15 @@ def test_a_fallback_after_settling_ignores_the_start_transient_only():
     np.testing.assert_array_equal(on2, on)
 
 
+def test_the_aofc_fallbacks_gains_scale_with_the_vehicle_like_aofcs():
+    # the BlueROV2 built-ins are the paper's gains carried by the scaling rules: the nested
+    # fallback_aofc table gets exactly [controller.aofc]'s scaled gains
+    for name in ("bluerov2", "bluerov2-station"):
+        c = builtin_scenario(name).controller
+        assert c.pefc_fa.fault_aware.fallback_aofc == c.aofc
+        assert c.aofc != builtin_scenario("paper").controller.aofc
+
+
 def test_bad_fallback_aofc_gains_are_refused_by_check_and_run_alike(tmp_path):
     d = tomlkit.parse(to_toml(builtin_scenario("calm"))).unwrap()
     d["simulation"].update(duration=2.0, transient=0.0)
