@@ -174,6 +174,15 @@ def aofc_step(p, s, t, x, ref, cmd, diag):
     return STATUS_OK
 
 
+def aofc_gain_values(cfg: AOFCConfig, prefix: str = "") -> dict[str, object]:
+    """The packed values of AOFC's gain fields (:data:`AOFC_PARAMS`), each name after ``prefix``
+    (PEFC-FA's AOFC fallback packs the same gains as ``fa_aofc_<name>``)."""
+    return {prefix + k: v for k, v in (
+        ("surface_gain", cfg.surface_gain), ("rho0", cfg.rho0), ("boundary_layer", cfg.boundary_layer),
+        ("adaptation_rate", cfg.adaptation_rate), ("leakage", cfg.leakage),
+        ("model_compensation", 1.0 if cfg.model_compensation else 0.0))}
+
+
 class AOFCController(CompiledController):
     """The AOFC reconstruction as a compiled controller (kernel :func:`aofc_step`)."""
 
@@ -181,10 +190,7 @@ class AOFCController(CompiledController):
     kernel = staticmethod(aofc_step)
 
     def __init__(self, cfg: AOFCConfig, ctx: ControlContext):
-        params = {"surface_gain": cfg.surface_gain, "rho0": cfg.rho0,
-                  "boundary_layer": cfg.boundary_layer, "adaptation_rate": cfg.adaptation_rate,
-                  "leakage": cfg.leakage, "model_compensation": 1.0 if cfg.model_compensation else 0.0}
-        p, s0, names = pack_controller(ctx, LAYOUTS, controller_dims(ctx, AOFC_DIAG), params,
+        p, s0, names = pack_controller(ctx, LAYOUTS, controller_dims(ctx, AOFC_DIAG), aofc_gain_values(cfg),
                                        {"k_hat": cfg.initial_gain})
         super().__init__("aofc", p, s0, ctx.n_thrusters, names, cfg)
 

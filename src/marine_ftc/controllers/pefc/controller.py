@@ -20,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from marine_ftc.config.controllers import FaultAwareConfig, PEFCConfig, printed_config
+from marine_ftc.controllers.aofc import aofc_gain_values
 from marine_ftc.controllers.base import CompiledController
 from marine_ftc.controllers.common import ControlContext, controller_dims, pack_controller
 from marine_ftc.controllers.pefc.kernel import KIND, pefc_step
@@ -85,11 +86,7 @@ def _fault_aware_values(fa: FaultAwareConfig, ts: float) -> dict[str, object]:
         "fa_fb_rotation_cos": fa.fallback_rotation_cos,
         "fa_fb_after_settling": _flag(fa.fallback_after_settling),
         "fa_fb_aofc": _flag(fa.fallback_law == "aofc"),
-        "fa_aofc_surface_gain": fa.fallback_aofc.surface_gain, "fa_aofc_rho0": fa.fallback_aofc.rho0,
-        "fa_aofc_boundary_layer": fa.fallback_aofc.boundary_layer,
-        "fa_aofc_adaptation_rate": fa.fallback_aofc.adaptation_rate,
-        "fa_aofc_leakage": fa.fallback_aofc.leakage,
-        "fa_aofc_model_compensation": _flag(fa.fallback_aofc.model_compensation),
+        **aofc_gain_values(fa.fallback_aofc, prefix="fa_aofc_"),
     }
 
 

@@ -112,9 +112,8 @@ def pefc_step(p, s, t, x, ref, cmd, diag):
         alloc_status = 3 if fallback else 0
         virtual_input(p, s, tau, law)  # Eq. 44, virtual input (G+)
     events = np.zeros(n)
-    if fallback and aofc_fallback:  # AOFC updates at every sample
-        n_ev = update_every_sample(s, law, events)
-    elif fallback and flag(p, P.fa_fb_every_sample) and value(s, S.fb_calm) == 0.0:  # error still large
+    # AOFC's law updates at every sample; fallback_every_sample while the error is still large
+    if fallback and (aofc_fallback or (flag(p, P.fa_fb_every_sample) and value(s, S.fb_calm) == 0.0)):
         n_ev = update_every_sample(s, law, events)
     else:
         n_ev = event_trigger(p, s, law, events, first)  # Eqs. 47-48
