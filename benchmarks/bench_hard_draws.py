@@ -18,6 +18,9 @@ JSON value) measures a variant. Prints the held copies in all, per draw, and the
 held. Tuning draws only: the held-out seeds (2, 3, 5, 7, 9, 13) are not among them; the next
 held-out report needs a seed not yet run (docs/pefc_fa.md, "The AOFC fallback").
 
+``--set-path controller.kinematic.law=\"rotation\"`` sets a key outside the controller's section
+(by its full path; in the copies of ``--controller`` only).
+
 ``--draws 7:121,7:373`` replaces the list (campaign seed:run): the held-out copies of
 ``docs/pefc_fa.md`` ("Robust survival") are
 
@@ -53,7 +56,8 @@ def _plan(seed: int) -> CampaignPlan:
     return CampaignPlan(validate_campaign(data))
 
 
-def tasks(controller: str, copies: int, sets: dict[str, object], draws=HARD) -> list:
+def tasks(controller: str, copies: int, sets: dict[str, object], draws=HARD,
+          paths: dict[str, object] | None = None) -> list:
     plans = {seed: _plan(seed) for seed in {s for s, _ in draws}}
     out = []
     for seed, run in draws:
@@ -61,6 +65,8 @@ def tasks(controller: str, copies: int, sets: dict[str, object], draws=HARD) -> 
             d = perturbed_scenario(plans[seed], run, controller, k)
             for key, value in sets.items():
                 set_path(d, f"controller.{controller_entry(controller).section}.{key}", value)
+            for path, value in (paths or {}).items():
+                set_path(d, path, value)
             out.append((d, controller, None, plans[seed].campaign.survival_threshold))
     return out
 
@@ -71,11 +77,14 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--controller", default="pefc-fa")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    ap.add_argument("--set-path", action="append", default=[], metavar="PATH=VALUE",
+                    help="a scenario key by its full dotted path, e.g. controller.kinematic.law=\"rotation\"")
     ap.add_argument("--draws", default="", metavar="SEED:RUN,...", help="other draws than the hard tuning ones")
     args = ap.parse_args()
     sets = {k: json.loads(v) for k, v in (s.split("=", 1) for s in args.set)}
     draws = tuple(tuple(int(x) for x in d.split(":")) for d in args.draws.split(",")) if args.draws else HARD
-    work = tasks(args.controller, args.copies, sets, draws)
+    paths = {k: json.loads(v) for k, v in (s.split("=", 1) for s in args.set_path)}
+    work = tasks(args.controller, args.copies, sets, draws, paths)
     t0 = time.perf_counter()
     if args.workers > 1:
         with ProcessPoolExecutor(args.workers) as pool:
@@ -83,7 +92,7 @@ def main() -> None:
     else:
         held = [copy_held(t) for t in work]
     per = [sum(held[i * args.copies:(i + 1) * args.copies]) for i in range(len(draws))]
-    label = " ".join(args.set) or "defaults"
+    label = " ".join(args.set + args.set_path) or "defaults"
     which = "hard tuning draws" if draws == HARD else "draws"
     print(f"{args.controller} ({label}): held {sum(per)}/{len(held)} copies of {len(draws)} {which} "
           f"({time.perf_counter() - t0:.0f} s)")
