@@ -181,3 +181,15 @@ def test_the_main_job_needs_neither_dask_nor_gymnasium():
         sc = sc.model_copy(update={"simulation": sc.simulation.model_copy(update={"duration": 12.0})})
         print(simulate(sc, "aofc").metrics["diverged"])
     """) == "False"
+
+
+def test_the_package_level_names_resolve_in_a_fresh_interpreter():
+    # marine_ftc.simulate once recursed without end: the lazy attribute imported itself
+    assert _fresh("""
+        import marine_ftc
+        from marine_ftc import Scenario, SimulationResult, builtin_scenario, load_scenario, simulate
+        import marine_ftc.simulate as module
+        print(simulate is module is marine_ftc.simulate, callable(simulate.simulate),
+              SimulationResult is module.SimulationResult, isinstance(builtin_scenario("calm"), Scenario),
+              load_scenario is marine_ftc.config.load_scenario)
+    """) == "True True True True True"
