@@ -321,7 +321,9 @@ def test_documented_recovered_thruster_draw_before_and_after():
                                         ("fallback_heading", 0.0), ("fallback_hold", 0.0),
                                         ("fallback_sustained", -0.1), ("fallback_sustained_level", 0.0),
                                         ("fallback_sustained_level", 1.5), ("direction_time", -1.0),
-                                        ("direction_min_scale", 1.5), ("saturation", "both")])
+                                        ("direction_min_scale", 1.5), ("saturation", "both"),
+                                        ("fallback_capability", 1.5), ("fallback_capability", -0.1),
+                                        ("fallback_capability_time", -1.0), ("fallback_capability_law", "g+")])
 def test_bad_issue_10_keys_name_their_field(key, value):
     d = builtin_scenario("paper").model_dump(mode="json")
     d["controller"]["pefc_fa"]["fault_aware"][key] = value
@@ -702,6 +704,73 @@ def test_a_fallback_after_settling_ignores_the_start_transient_only():
     np.testing.assert_array_equal(on2, on)
 
 
+_TWO_LOST = [{"kind": "interruption", "thruster": 1, "start": 60.0, "end": 80.0},
+             {"kind": "interruption", "thruster": 2, "start": 60.0, "end": 80.0}]
+
+
+def test_the_capability_fallback_starts_on_the_identified_loss_and_ends_after_recovery():
+    # two of four thrusters dead over 60-80 s: fewer than three left, which the identification
+    # sees before the tracking error does; the fallback starts on it seconds earlier than on
+    # the error, ends once the thrusters are back, and they are used again
+    fa = "controller.pefc_fa.fault_aware."
+
+    def run(**over):
+        ds = simulate(_paper(**{"simulation.duration": 120.0, "faults": _TWO_LOST}, **over), controller="pefc-fa",
+                      record_scenario=False).dataset
+        return ds["time"].values, ds["diag_allocation_status"].values == 3, ds
+
+    t, on, _ = run()
+    t_error = _first(t, on, 50.0)
+    assert t_error > 63.0  # the defaults: the position error passes 1 m seconds after the loss
+    for law in ("pefc", "aofc"):
+        t, on, ds = run(**{fa + "fallback_capability": 0.2, fa + "fallback_law": law})
+        t_cap = _first(t, on, 50.0)
+        assert 60.0 < t_cap < 64.0 and t_cap < t_error - 1.0
+        assert not on[t > 100.0].any()  # ended after the recovery at 80 s
+        np.testing.assert_array_equal(ds["diag_latched_1"].values[t > 100.0], 0.0)
+        assert np.abs(ds["command"].values[t > 100.0, :2]).mean() > 20.0  # both used again
+
+
+def test_the_capability_fallbacks_own_law_runs_only_when_the_capability_started_it():
+    fa = "controller.pefc_fa.fault_aware."
+    hybrid = {fa + "fallback_capability": 0.2, fa + "fallback_law": "pefc", fa + "fallback_capability_law": "aofc"}
+    # two thrusters lost: the capability starts the fallback, and AOFC's law updates every
+    # thruster at every sample while it runs (the pefc law keeps its event trigger)
+    sc = _paper(**{"simulation.duration": 100.0, "faults": _TWO_LOST}, **hybrid)
+    ds = simulate(sc, controller="pefc-fa", record_scenario=False).dataset
+    on = ds["diag_allocation_status"].values == 3
+    assert on.sum() > 500
+    assert np.all(ds["diag_n_events"].values[on] == 4)
+    # a fallback the errors start (a threshold no error stays below: from the first sample)
+    # keeps fallback_law: bit for bit the run without the capability keys
+    always = {"simulation.duration": 45.0, fa + "fallback_position": 1e-9, fa + "fallback_hold": 100.0}
+
+    def cmd(**over):
+        return simulate(_paper(**always, **over), controller="pefc-fa", record_scenario=False).dataset["command_raw"].values
+
+    np.testing.assert_array_equal(cmd(**hybrid), cmd())
+
+
+def test_the_capability_fallback_leaves_paper_alone():
+    # paper's faults leave three thrusters above 0.2 once the start transient has settled (T1 in
+    # poor contact 0-1 identified near its mean, T2 at 0.5, T3 stuck from 40 s): bit for bit
+    # the defaults' run; the start transient itself, when the identification has not yet
+    # converged, does not start it
+    fa = "controller.pefc_fa.fault_aware."
+
+    def run(**over):
+        return simulate(_paper(**over), controller="pefc-fa", record_scenario=False).dataset
+
+    a = run(**{fa + "fallback_capability": 0.2, fa + "fallback_law": "aofc"})
+    b = run()
+    assert not np.any(a["diag_allocation_status"].values == 3)
+    np.testing.assert_array_equal(a["command_raw"].values, b["command_raw"].values)
+    # with no wait (capability_time 0) a demanding bound does start it, but only after settling
+    c = run(**{fa + "fallback_capability": 0.5, fa + "fallback_capability_time": 0.0})
+    t, on = c["time"].values, c["diag_allocation_status"].values == 3
+    assert on.any() and not on[t < 2.0].any()
+
+
 def test_the_aofc_fallbacks_gains_scale_with_the_vehicle_like_aofcs():
     # the BlueROV2 built-ins are the paper's gains carried by the scaling rules: the nested
     # fallback_aofc table gets exactly [controller.aofc]'s scaled gains
@@ -721,6 +790,19 @@ def test_bad_fallback_aofc_gains_are_refused_by_check_and_run_alike(tmp_path):
     d["controller"]["pefc_fa"]["fault_aware"]["fallback_aofc"]["adaptation_rate"] = [1.0, 1.0, 1.0, 1.0]
     d["controller"]["pefc_fa"]["fault_aware"]["fallback_law"] = "sliding"
     assert_check_and_run_refuse(tmp_path, d, "controller.pefc_fa.fault_aware.fallback_law")
+
+
+def test_bad_capability_keys_are_refused_by_check_and_run_alike(tmp_path):
+    d = tomlkit.parse(to_toml(builtin_scenario("calm"))).unwrap()
+    d["simulation"].update(duration=2.0, transient=0.0)
+    d["controller"]["name"] = "pefc-fa"
+    fa = d["controller"]["pefc_fa"]["fault_aware"]
+    for key, bad in (("fallback_capability", 1.2), ("fallback_capability_time", -0.5),
+                     ("fallback_capability_law", "simplex")):
+        good = fa[key]
+        fa[key] = bad
+        assert_check_and_run_refuse(tmp_path, d, f"controller.pefc_fa.fault_aware.{key}")
+        fa[key] = good
 
 
 def test_negative_fallback_delta_is_refused_by_check_and_run_alike(tmp_path):

@@ -450,6 +450,10 @@ _LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.{k}" for c in ("pefc
 _LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.{k}" for c in ("pefc", "pefc_fa")
                                for k in ("fallback_law", "fallback_aofc", "fallback_after_settling",
                                          "fallback_rotation_cos"))
+# PEFC-FA's fallback on the identified capability (docs/pefc_fa.md, seventh session)
+_LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.{k}" for c in ("pefc", "pefc_fa")
+                               for k in ("fallback_capability", "fallback_capability_time",
+                                         "fallback_capability_law"))
 
 
 def _default_scenario_dump() -> dict:

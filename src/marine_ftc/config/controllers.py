@@ -324,6 +324,21 @@ class FaultAwareConfig(BaseModel):
         default=False,
         description="the fallback starts only once both tracking errors have first settled below half its "
         "thresholds: the start transient (the initial offset) is not a fault")
+    fallback_capability: float = Field(
+        default=0.0, ge=0, le=1,
+        description="> 0: the fallback also starts when fewer than three thrusters keep an identified "
+        "effectiveness >= this (a latched one counts as none): the identified model says the demand may be "
+        "out of reach, so it is not trusted; the identification is kept (not restarted), and the fallback ends "
+        "only after fallback_hold with three such thrusters and both errors below half the thresholds (0: off). "
+        "Not before the errors have first settled below half the thresholds (the start transient)")
+    fallback_capability_time: float = Field(
+        default=1.0, ge=0,
+        description="s, with fallback_capability: how long the identified capability must stay short before "
+        "the fallback starts (a brief dip of an estimate is not a lost thruster)")
+    fallback_capability_law: Literal["same", "pefc", "aofc"] = Field(
+        default="same",
+        description="the law of a fallback the capability started (same: fallback_law); the one the errors "
+        "started keeps fallback_law")
     fallback_aofc: AOFCConfig = Field(
         default_factory=AOFCConfig, description="AOFC's gains for fallback_law = aofc ([controller.aofc]'s defaults)")
     regression_filter: float = Field(

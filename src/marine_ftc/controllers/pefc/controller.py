@@ -85,7 +85,10 @@ def _fault_aware_values(fa: FaultAwareConfig, ts: float) -> dict[str, object]:
         "fa_fb_rotation": _flag(fa.fallback_rotation),
         "fa_fb_rotation_cos": fa.fallback_rotation_cos,
         "fa_fb_after_settling": _flag(fa.fallback_after_settling),
+        "fa_fb_capability": fa.fallback_capability,
+        "fa_fb_capability_samples": float(round(fa.fallback_capability_time / ts)),
         "fa_fb_aofc": _flag(fa.fallback_law == "aofc"),
+        "fa_fb_capability_aofc": {"same": -1.0, "pefc": 0.0, "aofc": 1.0}[fa.fallback_capability_law],
         **aofc_gain_values(fa.fallback_aofc, prefix="fa_aofc_"),
     }
 

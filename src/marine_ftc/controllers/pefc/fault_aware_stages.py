@@ -197,7 +197,11 @@ def fallback_supervisor(p, s, e):
     errors below half their thresholds. With ``fa_fb_sustained`` it also starts when the errors,
     low-passed over ``fallback_sustained`` s, exceed ``fallback_sustained_level`` x the
     thresholds. With ``fa_fb_after_settling`` it starts only once both errors have first been
-    below half the thresholds. Returns True while it runs."""
+    below half the thresholds. With ``fa_fb_capability`` > 0 it also starts when fewer than three
+    thrusters keep an identified effectiveness of at least that (a latched one: none) for
+    ``fa_fb_capability_samples`` in a row, once the errors have settled -- then without
+    restarting the identification, whose estimate is the evidence -- and its calm samples count
+    only while three do. Returns True while it runs."""
     n = int(value(p, HP.n))
     pos = value(p, P.fa_fallback_position)
     head = value(p, P.fa_fallback_heading)
@@ -213,15 +217,34 @@ def fallback_supervisor(p, s, e):
         ef[1] += a * (eh - ef[1])
         level = value(p, P.fa_fb_sustained_level)
         start = start or ef[0] > level * pos or ef[1] > level * head
+    capability = value(p, P.fa_fb_capability)
+    settled = view(s, S.fb_settled)
+    if (flag(p, P.fa_fb_after_settling) or capability > 0.0) and ep < 0.5 * pos and eh < 0.5 * head:
+        settled[0] = 1.0
     if flag(p, P.fa_fb_after_settling):  # the start transient is not a fault
-        settled = view(s, S.fb_settled)
-        if ep < 0.5 * pos and eh < 0.5 * head:
-            settled[0] = 1.0
         start = start and settled[0] > 0.0
+    lacking = False
+    lasting = False
+    if capability > 0.0:  # the identified model: can three thrusters still meet any demand?
+        rls_theta = view(s, S.rls_theta)
+        latched = view(s, S.latched)
+        capable = 0
+        for i in range(n):
+            if latched[i] == 0.0 and rls_theta[i] >= capability:
+                capable += 1
+        lacking = capable < 3
+        lack = view(s, S.fb_lack)
+        lack[0] = lack[0] + 1.0 if lacking else 0.0
+        lasting = lack[0] >= value(p, P.fa_fb_capability_samples) and settled[0] > 0.0
     if fb[0] == 0.0:
-        if start:
+        if lasting and not start:  # the estimate says so: keep it (no restart)
             fb[0] = 1.0
             calm[0] = 0.0
+            view(s, S.fb_cause)[0] = 1.0
+        elif start:
+            fb[0] = 1.0
+            calm[0] = 0.0
+            view(s, S.fb_cause)[0] = 0.0
             m_id = n + 3
             rls_theta = view(s, S.rls_theta)
             rls_P = view(s, S.rls_P).reshape((m_id, m_id))
@@ -233,7 +256,7 @@ def fallback_supervisor(p, s, e):
                 view(s, S.latched)[i] = 0.0
                 view(s, S.latch_count)[i] = 0.0
                 view(s, S.latch_age)[i] = 0.0
-    elif ep < 0.5 * pos and eh < 0.5 * head:
+    elif ep < 0.5 * pos and eh < 0.5 * head and not lacking:
         calm[0] += 1.0
         if calm[0] >= value(p, P.fa_fallback_hold_samples):
             fb[0] = 0.0

@@ -62,6 +62,10 @@ PEFC_PARAMS, PEFC_STATE, PEFC_DIAG = controller_layouts(
         Field("fa_fb_rotation", 1, "1: the rotation form of the kinematic law while the fallback runs"),
         Field("fa_fb_rotation_cos", 1, "|cos psi| at or below which fa_fb_rotation applies"),
         Field("fa_fb_after_settling", 1, "1: the fallback waits until the errors first settle"),
+        Field("fa_fb_capability", 1, "identified effectiveness three thrusters must keep (0: no such start)"),
+        Field("fa_fb_capability_samples", 1, "samples the capability must stay short to start the fallback"),
+        Field("fa_fb_capability_aofc", 1, "AOFC's law in a fallback the capability started: 1 yes, 0 no, "
+              "-1 as fa_fb_aofc"),
         Field("fa_fb_aofc", 1, "1: AOFC's law while the fallback runs (fallback_law = aofc)"),
         Field("fa_aofc_surface_gain", 3, "fallback AOFC: K, 1/s"),
         Field("fa_aofc_rho0", 1, "fallback AOFC: rho0"),
@@ -100,6 +104,8 @@ PEFC_PARAMS, PEFC_STATE, PEFC_DIAG = controller_layouts(
         Field("fb_settled", 1, "PEFC-FA: 1 once both errors have been below half the fallback thresholds",
               default=0.0),
         Field("aofc_k_hat", 4, "PEFC-FA: the fallback AOFC's adaptive gains k_hat_j, N"),
+        Field("fb_cause", 1, "PEFC-FA: 1 while a fallback the capability started runs, else 0", default=0.0),
+        Field("fb_lack", 1, "PEFC-FA: samples in a row with fewer than three capable thrusters", default=0.0),
         Field("reg_since", 1, "PEFC-FA: samples since the last exciting command change", default=1e9),
     ),
     diagnostics=(
