@@ -15,8 +15,8 @@ compare --recheck``); survival as in a campaign (bounded, steady RMS position < 
 
 ``--set fault_aware.forgetting=0.99`` (repeatable; dotted key under the controller's section,
 JSON value) measures a variant. Prints the held copies in all, per draw, and the draws never
-held. Tuning draws only: the held-out seeds (2, 3, 5, 7, 9, 13) are not among them; the next
-held-out report needs a seed not yet run (docs/pefc_fa.md, "The AOFC fallback").
+held. Tuning draws only: the held-out seeds (2, 3, 5, 7, 9, 13, 17, 19) are not among them; the
+next held-out report needs a seed not yet run (docs/pefc_fa.md, "The capability fallback").
 
 ``--set-path controller.kinematic.law=\"rotation\"`` sets a key outside the controller's section
 (by its full path; in the copies of ``--controller`` only).

@@ -30,6 +30,9 @@ _C = {**_B, "fault_aware.fallback_delta": [4690.0, 5800.0, 16000.0]}
 _AOFC_FALLBACK = {"fault_aware.fallback_law": "aofc", "fault_aware.fallback_after_settling": True,
                   "fault_aware.fallback_position": 0.5}
 
+#: the seventh session's candidate: the fallback also on the identified capability, on AOFC's law
+_CAPABILITY = {"fault_aware.fallback_capability": 0.2, "fault_aware.fallback_law": "aofc"}
+
 ABLATION = (
     ("full PEFC-FA", {}),
     ("identification off", {"fault_aware.identification": False}),
@@ -72,6 +75,11 @@ ABLATION = (
     # the AOFC fallback (docs/pefc_fa.md, "The AOFC fallback", sixth session; off by default)
     ("fallback on AOFC's law (on)", {"fault_aware.fallback_law": "aofc"}),
     ("AOFC fallback from 0.5 m after settling (on)", _AOFC_FALLBACK),
+    # the capability fallback (docs/pefc_fa.md, "The capability fallback", seventh session)
+    ("fallback on the identified capability 0.2 (on)", {"fault_aware.fallback_capability": 0.2}),
+    ("capability 0.2 + AOFC's law in the fallback (on)", _CAPABILITY),
+    ("capability 0.2, AOFC's law only in the fallback it starts (on)",
+     {"fault_aware.fallback_capability": 0.2, "fault_aware.fallback_capability_law": "aofc"}),
 )
 
 
