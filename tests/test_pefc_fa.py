@@ -765,10 +765,14 @@ def test_the_capability_fallback_leaves_paper_alone():
     b = run()
     assert not np.any(a["diag_allocation_status"].values == 3)
     np.testing.assert_array_equal(a["command_raw"].values, b["command_raw"].values)
-    # with no wait (capability_time 0) a demanding bound does start it, but only after settling
+    # with no wait (capability_time 0) a demanding bound (0.5: T1 and T2 read below it from the
+    # first samples) does start it, but only once both errors have settled below half the
+    # thresholds (0.5 m, 0.1 rad; paper starts 0.5 m off)
     c = run(**{fa + "fallback_capability": 0.5, fa + "fallback_capability_time": 0.0})
     t, on = c["time"].values, c["diag_allocation_status"].values == 3
-    assert on.any() and not on[t < 2.0].any()
+    settled = (np.hypot(c["e1"].values, c["e2"].values) < 0.5) & (np.abs(c["e3"].values) < 0.1)
+    assert on.any() and settled.any()
+    assert t[np.argmax(on)] >= t[np.argmax(settled)] > 1.0
 
 
 def test_the_aofc_fallbacks_gains_scale_with_the_vehicle_like_aofcs():
