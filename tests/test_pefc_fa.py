@@ -746,7 +746,8 @@ def test_the_capability_fallbacks_own_law_runs_only_when_the_capability_started_
     always = {"simulation.duration": 45.0, fa + "fallback_position": 1e-9, fa + "fallback_hold": 100.0}
 
     def cmd(**over):
-        return simulate(_paper(**always, **over), controller="pefc-fa", record_scenario=False).dataset["command_raw"].values
+        ds = simulate(_paper(**always, **over), controller="pefc-fa", record_scenario=False).dataset
+        return ds["command_raw"].values
 
     np.testing.assert_array_equal(cmd(**hybrid), cmd())
 

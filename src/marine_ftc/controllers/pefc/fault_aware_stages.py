@@ -209,6 +209,7 @@ def fallback_supervisor(p, s, e):
     eh = abs(e[2])
     fb = view(s, S.fb_active)
     calm = view(s, S.fb_calm)
+    quiet = ep < 0.5 * pos and eh < 0.5 * head  # both errors below half their thresholds
     start = ep > pos or eh > head
     if flag(p, P.fa_fb_sustained):  # a sustained error starts it too, below the instant thresholds
         ef = view(s, S.fb_err_f)
@@ -219,7 +220,7 @@ def fallback_supervisor(p, s, e):
         start = start or ef[0] > level * pos or ef[1] > level * head
     capability = value(p, P.fa_fb_capability)
     settled = view(s, S.fb_settled)
-    if (flag(p, P.fa_fb_after_settling) or capability > 0.0) and ep < 0.5 * pos and eh < 0.5 * head:
+    if (flag(p, P.fa_fb_after_settling) or capability > 0.0) and quiet:
         settled[0] = 1.0
     if flag(p, P.fa_fb_after_settling):  # the start transient is not a fault
         start = start and settled[0] > 0.0
@@ -237,14 +238,11 @@ def fallback_supervisor(p, s, e):
         lack[0] = lack[0] + 1.0 if lacking else 0.0
         lasting = lack[0] >= value(p, P.fa_fb_capability_samples) and settled[0] > 0.0
     if fb[0] == 0.0:
-        if lasting and not start:  # the estimate says so: keep it (no restart)
+        if start or lasting:
             fb[0] = 1.0
             calm[0] = 0.0
-            view(s, S.fb_cause)[0] = 1.0
-        elif start:
-            fb[0] = 1.0
-            calm[0] = 0.0
-            view(s, S.fb_cause)[0] = 0.0
+            view(s, S.fb_cause)[0] = 0.0 if start else 1.0
+        if start:  # the model is wrong: restart it from healthy (a capability start keeps it: it is the evidence)
             m_id = n + 3
             rls_theta = view(s, S.rls_theta)
             rls_P = view(s, S.rls_P).reshape((m_id, m_id))
@@ -256,7 +254,7 @@ def fallback_supervisor(p, s, e):
                 view(s, S.latched)[i] = 0.0
                 view(s, S.latch_count)[i] = 0.0
                 view(s, S.latch_age)[i] = 0.0
-    elif ep < 0.5 * pos and eh < 0.5 * head and not lacking:
+    elif quiet and not lacking:
         calm[0] += 1.0
         if calm[0] >= value(p, P.fa_fallback_hold_samples):
             fb[0] = 0.0

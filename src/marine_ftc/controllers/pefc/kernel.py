@@ -94,11 +94,10 @@ def pefc_step(p, s, t, x, ref, cmd, diag):
     tau = np.zeros(3)
     control_law(p, s, kin, phi, tau, fallback)  # Eq. 44, force
     law = np.zeros(n)
-    cap_law = value(p, P.fa_fb_capability_aofc)  # -1: as fallback_law; 0: pefc; 1: aofc
-    run_aofc = identification and (flag(p, P.fa_fb_aofc) or cap_law > 0.0)
-    aofc_fallback = identification and flag(p, P.fa_fb_aofc)
-    if identification and cap_law >= 0.0 and value(s, S.fb_cause) > 0.0:  # the capability started it
-        aofc_fallback = cap_law > 0.0
+    fb_aofc = flag(p, P.fa_fb_aofc)  # AOFC's law in a fallback the errors started
+    cap_aofc = flag(p, P.fa_fb_capability_aofc)  # ... in one the capability started
+    run_aofc = identification and (fb_aofc or cap_aofc)
+    aofc_fallback = identification and (cap_aofc if value(s, S.fb_cause) > 0.0 else fb_aofc)
     if run_aofc:  # AOFC's law runs every sample, so its adaptive gains are warm when needed
         aofc_cmd = np.zeros(n)
         aofc_law(p, s, x, kin, at(p, P.fa_aofc_surface_gain), value(p, P.fa_aofc_rho0),
