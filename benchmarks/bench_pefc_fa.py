@@ -32,6 +32,10 @@ _AOFC_FALLBACK = {"fault_aware.fallback_law": "aofc", "fault_aware.fallback_afte
 
 #: the seventh session's candidate: the fallback also on the identified capability, on AOFC's law
 _CAPABILITY = {"fault_aware.fallback_capability": 0.2, "fault_aware.fallback_law": "aofc"}
+#: the eighth session's: that on AOFC's law with a yaw gain of 20 1/s, handed over to the pefc
+#: law past 3 x the thresholds, armed once settled (docs/pefc_fa.md, "The escape")
+_K20 = {**_CAPABILITY, "fault_aware.fallback_aofc.surface_gain": [2.0, 2.0, 20.0]}
+_ESCAPE = {**_K20, "fault_aware.fallback_aofc_escape": 3.0, "fault_aware.fallback_after_settling": True}
 
 ABLATION = (
     ("full PEFC-FA", {}),
@@ -80,6 +84,9 @@ ABLATION = (
     ("capability 0.2 + AOFC's law in the fallback (on)", _CAPABILITY),
     ("capability 0.2, AOFC's law only in the fallback it starts (on)",
      {"fault_aware.fallback_capability": 0.2, "fault_aware.fallback_capability_law": "aofc"}),
+    # the escape from an AOFC fallback (docs/pefc_fa.md, "The escape", eighth session)
+    ("capability + AOFC's law, its yaw gain 20 1/s (on)", _K20),
+    ("... + escape 3 x the thresholds, after settling (on)", _ESCAPE),
 )
 
 

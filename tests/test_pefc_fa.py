@@ -121,14 +121,24 @@ def test_rls_recovers_effectiveness_and_bias():
     np.testing.assert_allclose(theta[4:] * 100.0, bias, atol=3.0)
 
 
+def pefc_fallback(d: dict) -> dict:
+    """Set a scenario dict's pefc-fa fallback back to the one before the eighth session: started
+    by the errors only, on the pefc law (G^+), no escape (docs/pefc_fa.md, "The escape")."""
+    fa = d["controller"]["pefc_fa"]["fault_aware"]
+    fa.update(fallback_capability=0.0, fallback_law="pefc", fallback_aofc_escape_rate=0.0)
+    fa["fallback_aofc"]["surface_gain"] = list(d["controller"]["aofc"]["surface_gain"])
+    return d
+
+
 def previous_defaults(d: dict) -> dict:
     """Set a scenario dict's pefc-fa back to the defaults before the heading-step change
     (yaw delta halved: 8000 -> 4000 on the paper, scaled alike on the BlueROV2; saturation by
-    priority): the tests that pin a measurement of those defaults (docs/pefc_fa.md) use it."""
+    priority; the fallback of :func:`pefc_fallback`): the tests that pin a measurement of those
+    defaults (docs/pefc_fa.md) use it."""
     fa = d["controller"]["pefc_fa"]
     fa["delta"] = [fa["delta"][0], fa["delta"][1], fa["delta"][2] / 2.0]
     fa["fault_aware"]["saturation"] = "priority"
-    return d
+    return pefc_fallback(d)
 
 
 def _paper(previous=False, **over):
@@ -495,6 +505,7 @@ def test_lagged_retuned_paper_is_held_with_the_lag_aware_identification():
     assert res[True] < 0.5
 
 
+
 # --- the fallback's start and its held commands (held-out draws 190 and 229) ---------------
 
 #: draws 190 and 229 of the seed-2 random-faults campaign (docs/pefc_fa.md, "Held-out draws"):
@@ -654,7 +665,8 @@ def test_the_aofc_fallback_commands_what_aofc_commands():
     # P, Eq. 15) -- updating every thruster at every sample
     fa = "controller.pefc_fa.fault_aware."
     over = {"simulation.duration": 45.0, fa + "fallback_law": "aofc", fa + "fallback_position": 1e-9,
-            fa + "fallback_hold": 100.0}
+            fa + "fallback_hold": 100.0, fa + "fallback_aofc_escape_rate": 0.0,
+            fa + "fallback_aofc.surface_gain": [2.0, 2.0, 40.0]}
     a = simulate(_paper(**over), controller="pefc-fa", record_scenario=False).dataset
     b = simulate(_paper(**over), controller="aofc", record_scenario=False).dataset
     assert np.all(a["diag_allocation_status"].values == 3)
@@ -662,7 +674,7 @@ def test_the_aofc_fallback_commands_what_aofc_commands():
     np.testing.assert_allclose(a["command_raw"].values, b["command_raw"].values, rtol=1e-6, atol=1e-6)
     np.testing.assert_allclose(a["e1"].values, b["e1"].values, rtol=0, atol=1e-9)
     # its gains are fallback_aofc's, not [controller.aofc]'s
-    c = simulate(_paper(**over, **{fa + "fallback_aofc.surface_gain": [4.0, 4.0, 4.0]}), controller="pefc-fa",
+    c = simulate(_paper(**{**over, fa + "fallback_aofc.surface_gain": [4.0, 4.0, 4.0]}), controller="pefc-fa",
                  record_scenario=False).dataset
     assert not np.allclose(c["command_raw"].values, a["command_raw"].values, rtol=1e-3, atol=1e-3)
 
@@ -719,9 +731,9 @@ def test_the_capability_fallback_starts_on_the_identified_loss_and_ends_after_re
                       record_scenario=False).dataset
         return ds["time"].values, ds["diag_allocation_status"].values == 3, ds
 
-    t, on, _ = run()
+    t, on, _ = run(**{fa + "fallback_capability": 0.0})
     t_error = _first(t, on, 50.0)
-    assert t_error > 63.0  # the defaults: the position error passes 1 m seconds after the loss
+    assert t_error > 63.0  # without it the position error passes 1 m seconds after the loss
     for law in ("pefc", "aofc"):
         t, on, ds = run(**{fa + "fallback_capability": 0.2, fa + "fallback_law": law})
         t_cap = _first(t, on, 50.0)
@@ -853,6 +865,76 @@ def test_the_fallbacks_yaw_gain_decides_the_bluerov2_with_lagging_thrusters(run)
     assert _bluerov2_realism("all", run, **c) < 0.3
     assert _bluerov2_realism("all-repaired", run, **c) < 0.3
 
+
+
+
+#: the capability fallback on AOFC's law with a 20 1/s yaw gain and no escape (K20)
+_K20 = {"fallback_capability": 0.2, "fallback_law": "aofc", "fallback_aofc.surface_gain": [2.0, 2.0, 20.0],
+        "fallback_aofc_escape_rate": 0.0}
+
+
+def _fa(**keys):
+    return {f"controller.pefc_fa.fault_aware.{k}": v for k, v in keys.items()}
+
+
+def test_the_aofc_fallback_hands_over_to_the_pefc_law_at_the_first_sample_past_the_escape():
+    # two thrusters lost over 60-80 s: the capability starts an AOFC-law fallback (~61 s, after
+    # settling). An escape rate no yaw-rate error reaches changes nothing, bit for bit; one every
+    # error passes hands over at the fallback's first sample: the commands are the same up to
+    # that sample and differ from it on
+    def run(**keys):
+        ds = simulate(_paper(**{"simulation.duration": 75.0, "faults": _TWO_LOST}, **_fa(**{**_K20, **keys})),
+                      controller="pefc-fa", record_scenario=False).dataset
+        return ds["time"].values, ds["diag_allocation_status"].values == 3, ds["command_raw"].values
+
+    t, on, aofc = run()
+    k = np.flatnonzero(on)[0]
+    assert 60.0 < t[k] < 64.0
+    np.testing.assert_array_equal(run(fallback_aofc_escape_rate=1e3)[2], aofc)
+    _, on_h, handed = run(fallback_aofc_escape_rate=1e-9)
+    np.testing.assert_array_equal(on_h[:k + 1], on[:k + 1])
+    np.testing.assert_array_equal(handed[:k], aofc[:k])
+    assert np.abs(handed[k] - aofc[k]).max() > 1.0
+
+
+def test_with_an_escape_a_fallback_of_the_start_transient_runs_the_pefc_law():
+    # a 0.5 m threshold starts the fallback in paper's start transient (above): with an escape
+    # it runs the pefc law there, bit for bit the fallback_law = "pefc" run, while without one
+    # it runs AOFC's law (the 45 s have no later fallback)
+    def cmd(**keys):
+        sc = _paper(**{"simulation.duration": 45.0},
+                    **_fa(**{"fallback_position": 0.5, "fallback_aofc_escape_rate": 0.0, **keys}))
+        ds = simulate(sc, controller="pefc-fa", record_scenario=False).dataset
+        assert (ds["diag_allocation_status"].values[ds["time"].values < 5.0] == 3).any()
+        return ds["command_raw"].values
+
+    pefc = cmd(fallback_law="pefc")
+    assert not np.array_equal(cmd(fallback_law="aofc"), pefc)
+    np.testing.assert_array_equal(cmd(fallback_law="aofc", fallback_aofc_escape_rate=1e3), pefc)
+    np.testing.assert_array_equal(cmd(fallback_law="aofc", fallback_aofc_escape=1e3), pefc)
+
+
+@pytest.mark.parametrize("escape", [{"fallback_aofc_escape": 2.0}, {"fallback_aofc_escape_rate": 1.0}])
+def test_the_escape_keeps_the_lagging_bluerov2_that_an_aofc_fallback_loses(escape):
+    # docs/pefc_fa.md, "The escape from an AOFC fallback": with model error, sensors and the
+    # T200-like lag the fallback starts early (~1.8 s) and runs almost the whole run; AOFC's law
+    # there (as AOFC itself) rings in yaw (|r - r_d| ~2 rad/s within 0.25 s) and loses the vehicle
+    # (~10 m); the default pefc law holds it (~0.2 m), and so does a hand-over to it
+    assert _bluerov2_realism("all", 0, **_fa(**_K20)) > 2.0
+    assert _bluerov2_realism("all", 0, **_fa(**{**_K20, **escape})) < 0.35
+
+
+def test_bad_escapes_are_refused_by_check_and_run_alike(tmp_path):
+    d = tomlkit.parse(to_toml(builtin_scenario("calm"))).unwrap()
+    d["simulation"].update(duration=2.0, transient=0.0)
+    d["controller"]["name"] = "pefc-fa"
+    fa = d["controller"]["pefc_fa"]["fault_aware"]
+    for key, bad in (("fallback_aofc_escape", 0.5), ("fallback_aofc_escape", -1.0),
+                     ("fallback_aofc_escape_rate", -1.0)):
+        good = fa[key]
+        fa[key] = bad
+        assert_check_and_run_refuse(tmp_path, d, f"controller.pefc_fa.fault_aware.{key}")
+        fa[key] = good
 
 def test_a_partial_pefc_fa_table_is_read_on_pefc_fas_defaults():
     # a hand-written [controller.pefc_fa] that names a few keys keeps every other pefc-fa

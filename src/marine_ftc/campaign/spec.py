@@ -454,6 +454,9 @@ _LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.{k}" for c in ("pefc
 _LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.{k}" for c in ("pefc", "pefc_fa")
                                for k in ("fallback_capability", "fallback_capability_time",
                                          "fallback_capability_law"))
+# the hand-over from an AOFC fallback to the pefc law (docs/pefc_fa.md, eighth session)
+_LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.{k}" for c in ("pefc", "pefc_fa")
+                               for k in ("fallback_aofc_escape", "fallback_aofc_escape_rate"))
 
 
 def _default_scenario_dump() -> dict:

@@ -339,6 +339,17 @@ class FaultAwareConfig(BaseModel):
         default="same",
         description="the law of a fallback the capability started (same: fallback_law); the one the errors "
         "started keeps fallback_law")
+    fallback_aofc_escape: float = Field(
+        default=0.0, ge=0,
+        description="> 0: a fallback running AOFC's law hands over to the pefc law (G^+, fallback_delta's gains) "
+        "for the rest of that fallback once the position or heading error exceeds this x its fallback "
+        "threshold: AOFC's law is not holding the vehicle (e.g. thrusters slower than its 40 1/s yaw loop) "
+        "(0: never; must be >= 1). With it (or fallback_aofc_escape_rate) a fallback that starts before the "
+        "errors have first settled below half the thresholds (the start transient) runs the pefc law from its start")
+    fallback_aofc_escape_rate: float = Field(
+        default=0.0, ge=0,
+        description="rad/s, > 0: a fallback running AOFC's law also hands over to the pefc law once the yaw-rate "
+        "error |r - r_d| exceeds this: AOFC's yaw loop ringing against slower thrusters (0: never)")
     fallback_aofc: AOFCConfig = Field(
         default_factory=AOFCConfig, description="AOFC's gains for fallback_law = aofc ([controller.aofc]'s defaults)")
     regression_filter: float = Field(
@@ -401,6 +412,11 @@ class PEFCConfig(_RenamedKeys):
                 out.append((f"fault_aware.fallback_delta[{j}]", f"must be >= 0 (got {g})"))
         out += [(f"fault_aware.fallback_aofc.{field}", problem) for field, problem
                 in self.fault_aware.fallback_aofc.problems(n_thrusters, sample_time)]
+        escape = self.fault_aware.fallback_aofc_escape
+        if 0 < escape < 1:
+            out.append(("fault_aware.fallback_aofc_escape",
+                        f"must be 0 (off) or >= 1: below 1 x the thresholds the fallback would not have started "
+                        f"(got {escape})"))
         if len(set(self.fault_aware.priority)) != 3:
             out.append(("fault_aware.priority", "must name surge, sway and yaw once each"))
         return out

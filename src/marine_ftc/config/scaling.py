@@ -292,6 +292,8 @@ RULES: dict[type[BaseModel], dict[str, Rule]] = {
         "fallback_capability": _SAME,
         "fallback_capability_time": ("s", "x s_t", lambda v, sc: v * sc.time),
         "fallback_capability_law": _SAME,
+        "fallback_aofc_escape": _SAME,
+        "fallback_aofc_escape_rate": ("rad/s", "/ s_t", lambda v, sc: v / sc.time),
         "fallback_aofc": _nested,
         "fallback_delta": ("N s/m (N m s yaw)", "x r_m / s_t",
                            lambda v, sc: _axes(v, [r / sc.time for r in sc.inertia])),

@@ -189,7 +189,7 @@ def readmit(p, s, i):
 
 
 @njit(cache=True)
-def fallback_supervisor(p, s, e):
+def fallback_supervisor(p, s, e, rate_error):
     """The pseudo-inverse fallback (``fa_fallback``): starts when the position error
     ``hypot(e1, e2)`` exceeds ``fallback_position`` or ``|e3|`` exceeds ``fallback_heading`` --
     the fault-aware model is then not to be trusted: every thruster is re-admitted and the
@@ -219,8 +219,11 @@ def fallback_supervisor(p, s, e):
         level = value(p, P.fa_fb_sustained_level)
         start = start or ef[0] > level * pos or ef[1] > level * head
     capability = value(p, P.fa_fb_capability)
+    escape = value(p, P.fa_fb_aofc_escape)
+    escape_rate = value(p, P.fa_fb_aofc_escape_rate)
+    escaping = escape > 0.0 or escape_rate > 0.0
     settled = view(s, S.fb_settled)
-    if (flag(p, P.fa_fb_after_settling) or capability > 0.0) and quiet:
+    if (flag(p, P.fa_fb_after_settling) or capability > 0.0 or escaping) and quiet:
         settled[0] = 1.0
     if flag(p, P.fa_fb_after_settling):  # the start transient is not a fault
         start = start and settled[0] > 0.0
@@ -242,6 +245,8 @@ def fallback_supervisor(p, s, e):
             fb[0] = 1.0
             calm[0] = 0.0
             view(s, S.fb_cause)[0] = 0.0 if start else 1.0
+            # with an escape, a fallback of the start transient runs the pefc law from its start
+            view(s, S.fb_escaped)[0] = 1.0 if escaping and settled[0] == 0.0 else 0.0
         if start:  # the model is wrong: restart it from healthy (a capability start keeps it: it is the evidence)
             m_id = n + 3
             rls_theta = view(s, S.rls_theta)
@@ -260,6 +265,10 @@ def fallback_supervisor(p, s, e):
             fb[0] = 0.0
     else:
         calm[0] = 0.0
+    far = escape > 0.0 and (ep > escape * pos or eh > escape * head)
+    spinning = escape_rate > 0.0 and abs(rate_error) > escape_rate
+    if fb[0] > 0.0 and (far or spinning):
+        view(s, S.fb_escaped)[0] = 1.0  # AOFC's law, if it runs, is not holding the vehicle
     return fb[0] > 0.0
 
 

@@ -78,7 +78,7 @@ def pefc_step(p, s, t, x, ref, cmd, diag):
     kinematic_step(p, s, x, ref, acc, kin)  # Eqs. 2, 5-7
     fallback = False
     if identification and flag(p, P.fa_fallback):  # PEFC-FA: is the identified model wrong?
-        fallback = fallback_supervisor(p, s, kin[Kin.e:Kin.e + 3])
+        fallback = fallback_supervisor(p, s, kin[Kin.e:Kin.e + 3], x[5] - ref[5])  # e, r - r_d
         if fallback:
             for i in range(n):
                 zeta_eff[i] = 1.0
@@ -98,6 +98,7 @@ def pefc_step(p, s, t, x, ref, cmd, diag):
     cap_aofc = flag(p, P.fa_fb_capability_aofc)  # ... in one the capability started
     run_aofc = identification and (fb_aofc or cap_aofc)
     aofc_fallback = identification and (cap_aofc if value(s, S.fb_cause) > 0.0 else fb_aofc)
+    aofc_fallback = aofc_fallback and value(s, S.fb_escaped) == 0.0  # ... until it hands over (escape)
     if run_aofc:  # AOFC's law runs every sample, so its adaptive gains are warm when needed
         aofc_cmd = np.zeros(n)
         aofc_law(p, s, x, kin, at(p, P.fa_aofc_surface_gain), value(p, P.fa_aofc_rho0),

@@ -66,6 +66,10 @@ PEFC_PARAMS, PEFC_STATE, PEFC_DIAG = controller_layouts(
         Field("fa_fb_capability_samples", 1, "samples the capability must stay short to start the fallback"),
         Field("fa_fb_capability_aofc", 1, "1: AOFC's law in a fallback the capability started"),
         Field("fa_fb_aofc", 1, "1: AOFC's law while the fallback runs (fallback_law = aofc)"),
+        Field("fa_fb_aofc_escape", 1, "x the fallback thresholds at which an AOFC fallback turns to the pefc "
+              "law (0: never)"),
+        Field("fa_fb_aofc_escape_rate", 1, "|r - r_d|, rad/s, at which an AOFC fallback turns to the pefc law "
+              "(0: never)"),
         Field("fa_aofc_surface_gain", 3, "fallback AOFC: K, 1/s"),
         Field("fa_aofc_rho0", 1, "fallback AOFC: rho0"),
         Field("fa_aofc_boundary_layer", 1, "fallback AOFC: eps, m/s"),
@@ -106,6 +110,8 @@ PEFC_PARAMS, PEFC_STATE, PEFC_DIAG = controller_layouts(
         Field("fb_cause", 1, "PEFC-FA: what started the last fallback: 1 the capability, 0 the errors",
               default=0.0),
         Field("fb_lack", 1, "PEFC-FA: samples in a row with fewer than three capable thrusters", default=0.0),
+        Field("fb_escaped", 1, "PEFC-FA: 1 once the running fallback's errors passed fa_fb_aofc_escape x "
+              "the thresholds (it then runs the pefc law)", default=0.0),
         Field("reg_since", 1, "PEFC-FA: samples since the last exciting command change", default=1e9),
     ),
     diagnostics=(
