@@ -26,16 +26,17 @@ KEYS = ("thrust_applied_total", "thrust_command_total", "update_frequency",
 _B = {"fault_aware.forgetting": 0.995, "fault_aware.fallback_heading": 0.1,
       "fault_aware.fallback_delta": [4690.0, 5800.0, 54960.0]}
 _C = {**_B, "fault_aware.fallback_delta": [4690.0, 5800.0, 16000.0]}
+#: the fallback of the defaults before the eighth session: on the errors only, the pefc law (G^+),
+#: no escape (docs/pefc_fa.md, "The escape"); the variants of the sixth and seventh sessions
+#: below are set on top of it, as they were measured
+_PREVIOUS_FALLBACK = {"fault_aware.fallback_capability": 0.0, "fault_aware.fallback_law": "pefc",
+                      "fault_aware.fallback_aofc_escape_rate": 0.0,
+                      "fault_aware.fallback_aofc.surface_gain": [2.0, 2.0, 40.0]}
 #: the sixth session's candidate: AOFC's law in a fallback from 0.5 m, armed once settled
-_AOFC_FALLBACK = {"fault_aware.fallback_law": "aofc", "fault_aware.fallback_after_settling": True,
-                  "fault_aware.fallback_position": 0.5}
-
-#: the seventh session's candidate: the fallback also on the identified capability, on AOFC's law
-_CAPABILITY = {"fault_aware.fallback_capability": 0.2, "fault_aware.fallback_law": "aofc"}
-#: the eighth session's: that on AOFC's law with a yaw gain of 20 1/s, handed over to the pefc
-#: law past 3 x the thresholds, armed once settled (docs/pefc_fa.md, "The escape")
-_K20 = {**_CAPABILITY, "fault_aware.fallback_aofc.surface_gain": [2.0, 2.0, 20.0]}
-_ESCAPE = {**_K20, "fault_aware.fallback_aofc_escape": 3.0, "fault_aware.fallback_after_settling": True}
+_AOFC_FALLBACK = {**_PREVIOUS_FALLBACK, "fault_aware.fallback_law": "aofc",
+                  "fault_aware.fallback_after_settling": True, "fault_aware.fallback_position": 0.5}
+#: the seventh session's candidate K: the fallback also on the identified capability, on AOFC's law
+_CAPABILITY = {**_PREVIOUS_FALLBACK, "fault_aware.fallback_capability": 0.2, "fault_aware.fallback_law": "aofc"}
 
 ABLATION = (
     ("full PEFC-FA", {}),
@@ -76,17 +77,23 @@ ABLATION = (
     ("candidate B: all three (on)", _B),
     ("candidate C: B with PEFC's yaw delta in the fallback (on)", _C),
     ("fallback_rotation (on)", {"fault_aware.fallback_rotation": True}),
-    # the AOFC fallback (docs/pefc_fa.md, "The AOFC fallback", sixth session; off by default)
-    ("fallback on AOFC's law (on)", {"fault_aware.fallback_law": "aofc"}),
-    ("AOFC fallback from 0.5 m after settling (on)", _AOFC_FALLBACK),
-    # the capability fallback (docs/pefc_fa.md, "The capability fallback", seventh session)
-    ("fallback on the identified capability 0.2 (on)", {"fault_aware.fallback_capability": 0.2}),
-    ("capability 0.2 + AOFC's law in the fallback (on)", _CAPABILITY),
-    ("capability 0.2, AOFC's law only in the fallback it starts (on)",
-     {"fault_aware.fallback_capability": 0.2, "fault_aware.fallback_capability_law": "aofc"}),
-    # the escape from an AOFC fallback (docs/pefc_fa.md, "The escape", eighth session)
-    ("capability + AOFC's law, its yaw gain 20 1/s (on)", _K20),
-    ("... + escape 3 x the thresholds, after settling (on)", _ESCAPE),
+    # today's fallback (docs/pefc_fa.md, "The escape", eighth session), one part off at a time,
+    # the whole of it back to the fourth session's, and the position escape (off) on
+    ("fallback on the errors only (fallback_capability 0)", {"fault_aware.fallback_capability": 0.0}),
+    ("pefc law (G^+) in the fallback", {"fault_aware.fallback_law": "pefc"}),
+    ("AOFC's yaw gain 40 1/s in the fallback", {"fault_aware.fallback_aofc.surface_gain": [2.0, 2.0, 40.0]}),
+    ("escape rate off", {"fault_aware.fallback_aofc_escape_rate": 0.0}),
+    ("the fallback before the eighth session (all four back)", _PREVIOUS_FALLBACK),
+    ("escape 3 x the thresholds (on)", {"fault_aware.fallback_aofc_escape": 3.0}),
+    # on the fallback before the eighth session: the AOFC fallback (docs/pefc_fa.md, "The AOFC
+    # fallback", sixth session) and the capability fallback ("The capability fallback", seventh)
+    ("previous fallback + AOFC's law", {**_PREVIOUS_FALLBACK, "fault_aware.fallback_law": "aofc"}),
+    ("previous fallback + AOFC's law from 0.5 m after settling", _AOFC_FALLBACK),
+    ("previous fallback + the capability 0.2", {**_PREVIOUS_FALLBACK, "fault_aware.fallback_capability": 0.2}),
+    ("previous fallback + capability 0.2 + AOFC's law (K)", _CAPABILITY),
+    ("previous fallback + capability 0.2, AOFC's law only in the fallback it starts (H)",
+     {**_PREVIOUS_FALLBACK, "fault_aware.fallback_capability": 0.2,
+      "fault_aware.fallback_capability_law": "aofc"}),
 )
 
 

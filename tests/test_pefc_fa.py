@@ -505,6 +505,17 @@ def test_lagged_retuned_paper_is_held_with_the_lag_aware_identification():
     assert res[True] < 0.5
 
 
+def test_todays_fallback_holds_the_lagged_retuned_paper_without_following_the_lag():
+    # the same run with today's defaults (docs/pefc_fa.md, "The escape"; realism's
+    # thrusters-repaired 14/20 -> 20/20): the fallback that takes over once the one-sample
+    # regression has misread the lag holds the vehicle, with the identification as it is
+    sc = _paper(**{**_LAGGED, "simulation.duration": 70.0})
+    ds = simulate(sc, controller="pefc-fa").dataset
+    t = ds["time"].values
+    e = np.hypot(ds["e1"].values, ds["e2"].values)[t > 60.0]
+    assert float(np.sqrt(np.mean(e ** 2))) < 0.3
+    assert (ds["diag_allocation_status"].values == 3).any()
+
 
 # --- the fallback's start and its held commands (held-out draws 190 and 229) ---------------
 
@@ -790,11 +801,15 @@ def test_the_capability_fallback_leaves_paper_alone():
 
 def test_the_aofc_fallbacks_gains_scale_with_the_vehicle_like_aofcs():
     # the BlueROV2 built-ins are the paper's gains carried by the scaling rules: the nested
-    # fallback_aofc table gets exactly [controller.aofc]'s scaled gains
-    for name in ("bluerov2", "bluerov2-station"):
+    # fallback_aofc table gets exactly [controller.aofc]'s scaled gains, but for the yaw
+    # surface gain, half AOFC's in pefc-fa's defaults (docs/pefc_fa.md, "The escape")
+    for name in ("paper", "bluerov2", "bluerov2-station"):
         c = builtin_scenario(name).controller
-        assert c.pefc_fa.fault_aware.fallback_aofc == c.aofc
-        assert c.aofc != builtin_scenario("paper").controller.aofc
+        fb = c.pefc_fa.fault_aware.fallback_aofc
+        assert fb.model_copy(update={"surface_gain": c.aofc.surface_gain}) == c.aofc
+        assert fb.surface_gain == (c.aofc.surface_gain[0], c.aofc.surface_gain[1], c.aofc.surface_gain[2] / 2)
+        if name != "paper":
+            assert c.aofc != builtin_scenario("paper").controller.aofc
 
 
 def test_bad_fallback_aofc_gains_are_refused_by_check_and_run_alike(tmp_path):

@@ -454,7 +454,9 @@ def pefc_fa_defaults() -> PEFCConfig:
     """PEFC-FA's defaults: PEFC's, with every fault-aware part on, the paper's zeta_hat term off
     (the allocation carries the faults), a quarter of the paper's surge and sway delta and half
     its yaw delta, the trigger's absolute threshold 0.5, a 0.05 s compensation filter and an
-    infeasible demand met in its own direction (docs/pefc_fa.md)."""
+    infeasible demand met in its own direction, and a fallback that also starts on the identified
+    capability (0.2) and runs AOFC's law with a 20 1/s yaw gain, handed over to the pefc law when
+    the yaw rate rings (1 rad/s) or in the start transient (docs/pefc_fa.md, "The escape")."""
     return PEFCConfig(
         delta=(3000.0, 2500.0, 8000.0),
         trigger=TriggerConfig(d=0.5, m=0.5),
@@ -462,7 +464,10 @@ def pefc_fa_defaults() -> PEFCConfig:
         fault_compensation=False,
         fault_aware=FaultAwareConfig(identification=True, allocation=True, dead_latch=True,
                                      observer_uses_identified=True, latch_retest=True,
-                                     fallback=True, saturation="direction"))
+                                     fallback=True, saturation="direction",
+                                     fallback_capability=0.2, fallback_law="aofc",
+                                     fallback_aofc=AOFCConfig(surface_gain=(2.0, 2.0, 20.0)),
+                                     fallback_aofc_escape_rate=1.0))
 
 
 # ----------------------------------------------------------------------------- the section
