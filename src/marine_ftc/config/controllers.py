@@ -343,7 +343,7 @@ class FaultAwareConfig(BaseModel):
         default=0.0, ge=0,
         description="> 0: a fallback running AOFC's law hands over to the pefc law (G^+, fallback_delta's gains) "
         "for the rest of that fallback once the position or heading error exceeds this x its fallback "
-        "threshold: AOFC's law is not holding the vehicle (e.g. thrusters slower than its 40 1/s yaw loop) "
+        "threshold: AOFC's law is not holding the vehicle (e.g. thrusters slower than its yaw loop) "
         "(0: never; must be >= 1). With it (or fallback_aofc_escape_rate) a fallback that starts before the "
         "errors have first settled below half the thresholds (the start transient) runs the pefc law from its start")
     fallback_aofc_escape_rate: float = Field(

@@ -201,7 +201,11 @@ def fallback_supervisor(p, s, e, rate_error):
     thrusters keep an identified effectiveness of at least that (a latched one: none) for
     ``fa_fb_capability_samples`` in a row, once the errors have settled -- then without
     restarting the identification, whose estimate is the evidence -- and its calm samples count
-    only while three do. Returns True while it runs."""
+    only while three do. With ``fa_fb_aofc_escape`` or ``fa_fb_aofc_escape_rate`` > 0, ``fb_escaped``
+    is set (the kernel then runs the pefc law, not AOFC's, for the rest of the fallback) at the
+    start of a fallback before the errors have first settled, and once the errors pass that
+    multiple of the thresholds or ``|rate_error|`` (r - r_d, rad/s) that rate. Returns True while
+    it runs."""
     n = int(value(p, HP.n))
     pos = value(p, P.fa_fallback_position)
     head = value(p, P.fa_fallback_heading)

@@ -110,8 +110,8 @@ PEFC_PARAMS, PEFC_STATE, PEFC_DIAG = controller_layouts(
         Field("fb_cause", 1, "PEFC-FA: what started the last fallback: 1 the capability, 0 the errors",
               default=0.0),
         Field("fb_lack", 1, "PEFC-FA: samples in a row with fewer than three capable thrusters", default=0.0),
-        Field("fb_escaped", 1, "PEFC-FA: 1 once the running fallback's errors passed fa_fb_aofc_escape x "
-              "the thresholds (it then runs the pefc law)", default=0.0),
+        Field("fb_escaped", 1, "PEFC-FA: 1 once the running fallback has passed an escape, or started in the "
+              "start transient with one set (it then runs the pefc law)", default=0.0),
         Field("reg_since", 1, "PEFC-FA: samples since the last exciting command change", default=1e9),
     ),
     diagnostics=(
