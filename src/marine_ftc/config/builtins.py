@@ -76,6 +76,9 @@ BLUEROV2_TIME_SCALE = 1.0
 BLUEROV2_SPEED_SCALE = 0.25
 #: PEFC-FA's compensation filter on the BlueROV2 built-ins, s (the rule would give 0.05 s)
 BLUEROV2_PEFC_FA_FILTER = 0.5
+#: PEFC-FA's fallback law on the BlueROV2 built-ins, whose T200s lag (docs/pefc_fa.md, "The
+#: escape"): AOFC's law, the paper's default, holds 58 of the 100 bluerov2-faults draws, G^+ 68
+BLUEROV2_PEFC_FA_FALLBACK_LAW = "pefc"
 
 #: the corners of the paper's trapezoidal search (Eqs. 58-60: x_d = t, y_d between 10 and 0 m,
 #: slopes of 1/1.5) and the radius of its arcs, m
@@ -102,11 +105,14 @@ def _bluerov2(name: str, description: str, **over) -> Scenario:
     rule, then given the vehicle's own task."""
     sc = scale_scenario(_paper(**over), BLUEROV2, BLUEROV2_TIME_SCALE, BLUEROV2_SPEED_SCALE)
     sim = sc.simulation.model_copy(update=dict(divergence=BLUEROV2_DIVERGENCE))
-    # the one gain not taken from the rule: PEFC-FA's compensation filter (docs/pefc_fa.md,
+    # the two PEFC-FA settings not taken from the rule: its compensation filter (docs/pefc_fa.md,
     # "Under realistic conditions": at the scaled 0.05 s its fallback never ends on this vehicle)
+    # and its fallback's law (G^+: the T200s lag, and AOFC's law holds fewer of the lagging
+    # vehicle's random faults; "The escape")
     fa = sc.controller.pefc_fa
-    fa = fa.model_copy(update=dict(observer=fa.observer.model_copy(
-        update=dict(filter_time_constant=BLUEROV2_PEFC_FA_FILTER))))
+    fa = fa.model_copy(update=dict(
+        observer=fa.observer.model_copy(update=dict(filter_time_constant=BLUEROV2_PEFC_FA_FILTER)),
+        fault_aware=fa.fault_aware.model_copy(update=dict(fallback_law=BLUEROV2_PEFC_FA_FALLBACK_LAW))))
     ctrl = sc.controller.model_copy(update=dict(pefc_fa=fa))
     return sc.model_copy(update=dict(name=name, description=description, simulation=sim,
                                      controller=ctrl))
