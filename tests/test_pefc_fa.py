@@ -824,13 +824,14 @@ def test_bad_fallback_aofc_gains_are_refused_by_check_and_run_alike(tmp_path):
     assert_check_and_run_refuse(tmp_path, d, "controller.pefc_fa.fault_aware.fallback_law")
 
 
-def test_bad_capability_keys_are_refused_by_check_and_run_alike(tmp_path):
+def test_bad_capability_and_escape_keys_are_refused_by_check_and_run_alike(tmp_path):
     d = tomlkit.parse(to_toml(builtin_scenario("calm"))).unwrap()
     d["simulation"].update(duration=2.0, transient=0.0)
     d["controller"]["name"] = "pefc-fa"
     fa = d["controller"]["pefc_fa"]["fault_aware"]
     for key, bad in (("fallback_capability", 1.2), ("fallback_capability_time", -0.5),
-                     ("fallback_capability_law", "simplex")):
+                     ("fallback_capability_law", "simplex"), ("fallback_aofc_escape", 0.5),
+                     ("fallback_aofc_escape", -1.0), ("fallback_aofc_escape_rate", -1.0)):
         good = fa[key]
         fa[key] = bad
         assert_check_and_run_refuse(tmp_path, d, f"controller.pefc_fa.fault_aware.{key}")
@@ -879,8 +880,6 @@ def test_the_fallbacks_yaw_gain_decides_the_bluerov2_with_lagging_thrusters(run)
     assert _bluerov2_realism("all-repaired", run, **b) < 0.3
     assert _bluerov2_realism("all", run, **c) < 0.3
     assert _bluerov2_realism("all-repaired", run, **c) < 0.3
-
-
 
 
 #: the capability fallback on AOFC's law with a 20 1/s yaw gain and no escape (K20)
@@ -938,18 +937,6 @@ def test_the_escape_keeps_the_lagging_bluerov2_that_an_aofc_fallback_loses(escap
     assert _bluerov2_realism("all", 0, **_fa(**_K20)) > 2.0
     assert _bluerov2_realism("all", 0, **_fa(**{**_K20, **escape})) < 0.35
 
-
-def test_bad_escapes_are_refused_by_check_and_run_alike(tmp_path):
-    d = tomlkit.parse(to_toml(builtin_scenario("calm"))).unwrap()
-    d["simulation"].update(duration=2.0, transient=0.0)
-    d["controller"]["name"] = "pefc-fa"
-    fa = d["controller"]["pefc_fa"]["fault_aware"]
-    for key, bad in (("fallback_aofc_escape", 0.5), ("fallback_aofc_escape", -1.0),
-                     ("fallback_aofc_escape_rate", -1.0)):
-        good = fa[key]
-        fa[key] = bad
-        assert_check_and_run_refuse(tmp_path, d, f"controller.pefc_fa.fault_aware.{key}")
-        fa[key] = good
 
 def test_a_partial_pefc_fa_table_is_read_on_pefc_fas_defaults():
     # a hand-written [controller.pefc_fa] that names a few keys keeps every other pefc-fa
