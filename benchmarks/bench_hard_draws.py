@@ -18,8 +18,8 @@ JSON value) measures a variant, on top of today's defaults. The defaults before 
 session (docs/pefc_fa.md, "The escape") are ``--set fault_aware.fallback_capability=0 --set
 'fault_aware.fallback_law="pefc"' --set fault_aware.fallback_aofc_escape_rate=0``. Prints the
 held copies in all, per draw, and the draws never held. Tuning draws only: the held-out seeds
-(2, 3, 5, 7, 9, 13, 17, 19, 23, 29, 31, 37) are not among them; the next held-out report needs a
-seed not yet run (docs/pefc_fa.md, "The escape").
+(2, 3, 5, 7, 9, 13, 17, 19, 23, 29, 31, 37, 41, 43) are not among them; the next held-out report
+needs a seed not yet run (docs/pefc_fa.md, "The escape").
 
 ``--set-path controller.kinematic.law=\"rotation\"`` sets a key outside the controller's section
 (by its full path; in the copies of ``--controller`` only).
