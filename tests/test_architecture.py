@@ -18,7 +18,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "marine_ftc"
 LAYERS = {
     "_version": 0, "_numba_cache": 0, "errors": 0, "formatting": 0,
     "config": 1,
-    "vehicle": 2, "thrusters": 2, "faults": 2, "disturbance": 2, "reference": 2, "metrics": 2,
+    "vehicle": 2, "thrusters": 2, "faults": 2, "disturbance": 2, "reference": 2, "preview": 2, "metrics": 2,
     "sensors": 2, "estimation": 2,
     "controllers": 3,
     "sim": 4, "simulate": 4, "scenario": 4,

@@ -19,6 +19,7 @@ from pydantic import BaseModel, Field, ValidationError, field_validator, model_v
 from marine_ftc.config.base import FROZEN as _cfg
 from marine_ftc.config.base import Triple
 from marine_ftc.config.messages import pydantic_lines
+from marine_ftc.config.references import PREVIEW_MIN_SAMPLES
 from marine_ftc.config.sections import KinematicConfig
 from marine_ftc.config.sensing import ModelConfig
 
@@ -89,6 +90,25 @@ def _per_thruster_problems(value, n: int, name: str) -> Problems:
     return [(f"{name}[{bad[0]}]", "must be > 0")] if bad else []
 
 
+# ----------------------------------------------------------------------------- reference preview
+
+def _preview_field():
+    return Field(default=0.0, ge=0,
+                 description="s: the controller sees the reference smoothed by a Hann window this "
+                 "wide, centred on now (it looks half of it ahead; 0: the reference itself; "
+                 "docs/pefc_fa.md, 'Reference preview')")
+
+
+def _preview_problems(window: float, sample_time: float) -> Problems:
+    """0, or a window of at least :data:`~marine_ftc.config.references.PREVIEW_MIN_SAMPLES`
+    samples."""
+    least = PREVIEW_MIN_SAMPLES * sample_time
+    if 0 < window < least * (1 - 1e-9):
+        return [("reference_preview", f"must be 0 (off) or >= {PREVIEW_MIN_SAMPLES} sample times "
+                 f"({least:.6g} s here; got {window})")]
+    return []
+
+
 # ----------------------------------------------------------------------------- baseline
 
 class BaselineConfig(BaseModel):
@@ -104,10 +124,11 @@ class BaselineConfig(BaseModel):
         default=True, description="anti-windup: hold the integral while a thruster saturates")
     model_compensation: bool = Field(
         default=True, description="add the nominal hydrodynamic forces f(x)")
+    reference_preview: float = _preview_field()
 
     def problems(self, n_thrusters: int, sample_time: float) -> Problems:
-        """Checks that need the vehicle or the sample time (none for the baseline)."""
-        return []
+        """Checks that need the sample time: the reference preview's window."""
+        return _preview_problems(self.reference_preview, sample_time)
 
     @model_validator(mode="after")
     def _signs(self):
@@ -153,6 +174,7 @@ class AOFCConfig(BaseModel):
         default=True,
         description="add the nominal hydrodynamic forces f_hat(Y) to tau_n (Hao's design is "
         "model-based: the ship model is known); off, f(x) joins the lumped uncertainty")
+    reference_preview: float = _preview_field()
 
     @model_validator(mode="after")
     def _signs(self):
@@ -167,8 +189,9 @@ class AOFCConfig(BaseModel):
         return self
 
     def problems(self, n_thrusters: int, sample_time: float) -> Problems:
-        """gamma_j sigma_j Ts < 1, else the Euler-discretised leakage overshoots."""
-        out: Problems = []
+        """gamma_j sigma_j Ts < 1, else the Euler-discretised leakage overshoots; the reference
+        preview's window."""
+        out: Problems = _preview_problems(self.reference_preview, sample_time)
         for j, (g, sg) in enumerate(zip(self.adaptation_rate, self.leakage, strict=True)):
             if g * sg * sample_time >= 1.0:
                 out.append((f"adaptation_rate[{j}]",
@@ -392,10 +415,16 @@ class PEFCConfig(_RenamedKeys):
     trigger: TriggerConfig = TriggerConfig()
     repairs: RepairsConfig = RepairsConfig()
     fault_aware: FaultAwareConfig = FaultAwareConfig()
+    reference_preview: float = _preview_field()
 
     def problems(self, n_thrusters: int, sample_time: float) -> Problems:
-        """Per-thruster gains match the vehicle; every gain the law divides by is > 0."""
-        out: Problems = []
+        """Per-thruster gains match the vehicle; every gain the law divides by is > 0; the
+        reference preview's window."""
+        out: Problems = _preview_problems(self.reference_preview, sample_time)
+        if self.fault_aware.fallback_aofc.reference_preview != 0:
+            out.append(("fault_aware.fallback_aofc.reference_preview",
+                        "must be 0: a fallback sees the controller's own reference (set "
+                        "reference_preview of this controller instead)"))
         for name in ("sigma", "fault_rate", "fault_leakage"):
             out += _per_thruster_problems(getattr(self, name), n_thrusters, name)
         for name, arr in (("observer.b", self.observer.b), ("observer.epsilon", self.observer.epsilon),

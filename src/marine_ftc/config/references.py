@@ -26,6 +26,10 @@ from pydantic import BaseModel, Field, model_validator
 
 from marine_ftc.config.base import FROZEN as _cfg
 
+#: the least reference-preview window, in sample times (``marine_ftc.preview``): below it the
+#: discrete derivative weights of the window lose accuracy
+PREVIEW_MIN_SAMPLES = 10
+
 REF_NAMES = ("x_d", "y_d", "psi_d", "dx_d", "dy_d", "dpsi_d", "ddx_d", "ddy_d", "ddpsi_d")
 
 

@@ -207,6 +207,7 @@ RULES: dict[type[BaseModel], dict[str, Rule]] = {
                            lambda v, sc: v * sc.authority_linear * sc.time**2),
         "freeze_when_saturated": _SAME,
         "model_compensation": _SAME,
+        "reference_preview": ("s", "x s_t", lambda v, sc: v * sc.time),
     },
     AOFCConfig: {
         "surface_gain": ("1/s", "/ s_t", lambda v, sc: _axes(v, [1 / sc.time] * 3)),
@@ -220,6 +221,7 @@ RULES: dict[type[BaseModel], dict[str, Rule]] = {
         "initial_gain": ("N / (m/s)^p_j", "x r_theta / s_v^p_j",
                          lambda v, sc: _axes(v, [sc.thrust / sc.speed**p for p in _PHI_POWER])),
         "model_compensation": _SAME,
+        "reference_preview": ("s", "x s_t", lambda v, sc: v * sc.time),
     },
     ObserverConfig: {
         "b": ("v^(1-eta) s^eta per axis", "x v_a^(1-eta) s_t^eta",
@@ -326,6 +328,7 @@ RULES: dict[type[BaseModel], dict[str, Rule]] = {
         "trigger": _nested,
         "repairs": _nested,
         "fault_aware": _nested,
+        "reference_preview": ("s", "x s_t", lambda v, sc: v * sc.time),
     },
     ModelConfig: {
         **{f: ("kg, kg m^2, N s/m, ...", "not carried (an override of the source vehicle)",

@@ -22,6 +22,7 @@ from marine_ftc.controllers.registry import build_controller
 from marine_ftc.disturbance import CurrentTables, WaterCurrent, compile_disturbance, compile_water_current
 from marine_ftc.estimation import estimator_off, make_estimator
 from marine_ftc.faults import FaultTables, compile_faults
+from marine_ftc.preview import preview_table
 from marine_ftc.sensors import compile_sensors
 from marine_ftc.sim.kernels import Plant, Sensing, make_plant
 from marine_ftc.thrusters import ThrusterDynamics, compile_dynamics
@@ -78,6 +79,14 @@ class SimulationInputs(RunTables):
 
     controller: Controller | None = None
     meta: dict = field(default_factory=dict)
+    #: the reference the controller sees (its preview, :mod:`marine_ftc.preview`); None: ref_tab
+    controller_ref_tab: np.ndarray | None = None
+
+    @property
+    def controller_reference(self) -> np.ndarray:
+        """The table handed to the controller: ``ref_tab`` smoothed by its reference preview, or
+        ``ref_tab`` itself (every metric measures against ``ref_tab``)."""
+        return self.ref_tab if self.controller_ref_tab is None else self.controller_ref_tab
 
 
 def compile_tables(sc: Scenario) -> RunTables:
@@ -164,4 +173,25 @@ def compile_scenario(sc: Scenario, controller: str | Controller | None = None,
             "seed": sc.simulation.seed, "controller_variant": variant_name or "",
             "marine_ftc_version": __version__}
     fields = {f: getattr(tables, f) for f in RunTables.__dataclass_fields__}
-    return SimulationInputs(**fields, controller=ctrl, meta=meta)
+    window = reference_preview_of(ctrl)
+    ctrl_ref = (preview_table(sc.reference, tables.n_ticks, tables.sample_time, window)
+                if window > 0 else None)
+    if window > 0:
+        meta["reference_preview"] = window
+    return SimulationInputs(**fields, controller=ctrl, meta=meta, controller_ref_tab=ctrl_ref)
+
+
+def reference_preview_of(ctrl) -> float:
+    """A controller's ``reference_preview`` (s; 0 when it has none), checked: a finite number,
+    0 or at least :data:`~marine_ftc.config.references.PREVIEW_MIN_SAMPLES` sample times (checked with the
+    scenario for the built-ins, whose config carries it)."""
+    w = getattr(ctrl, "reference_preview", 0.0)
+    try:
+        w = float(w)
+    except (TypeError, ValueError):
+        raise ValueError(f"controller {getattr(ctrl, 'name', ctrl)!r}: reference_preview must be a "
+                         f"number of seconds (got {w!r})") from None
+    if not np.isfinite(w) or w < 0:
+        raise ValueError(f"controller {getattr(ctrl, 'name', ctrl)!r}: reference_preview must be 0 "
+                         f"or a positive number of seconds (got {w})")
+    return w

@@ -84,7 +84,7 @@ def run_inputs(inp: SimulationInputs, progress=None) -> SimulationResult:
             raise ValueError(f"{type(ctrl).__name__}: kind {ctrl.kind!r} has no kernel in "
                              f"marine_ftc.controllers.dispatch (known: {sorted(KINDS)})")
         done, code = run_loop(ctrl.kind, ctrl.params, ctrl.state, x, inp.dt, inp.n_sub, inp.n_ticks,
-                              inp.ref_tab, inp.plant_bundle, inp.faults, inp.dist, inp.bounds, logs,
+                              inp.controller_reference, inp.plant_bundle, inp.faults, inp.dist, inp.bounds, logs,
                               sensing)
     else:
         check_controller(ctrl, n)
@@ -114,7 +114,7 @@ def _python_loop(inp: SimulationInputs, ctrl: Controller, x: np.ndarray, logs: R
     ticks = python_loop_ticks(cmd, diag, x, xc, inp.dt, inp.n_sub, inp.n_ticks, inp.plant_bundle,
                               inp.faults, inp.dist, inp.bounds, logs, inp.sensing)
     ts = inp.n_sub * inp.dt
-    ref_tab = inp.ref_tab
+    ref_tab = inp.controller_reference
     N = inp.n_ticks
     kernel = ctrl.kernel if isinstance(ctrl, KernelController) else None
     step = ctrl.step
