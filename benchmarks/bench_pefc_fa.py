@@ -85,6 +85,10 @@ ABLATION = (
     ("escape rate off", {"fault_aware.fallback_aofc_escape_rate": 0.0}),
     ("the fallback before the eighth session (all four back)", _PREVIOUS_FALLBACK),
     ("escape 3 x the thresholds (on)", {"fault_aware.fallback_aofc_escape": 3.0}),
+    # the reference preview (docs/pefc_fa.md, "Reference preview", ninth session)
+    ("reference preview off (before the ninth session)", {"reference_preview": 0.0}),
+    ("reference preview 0.8 s (on)", {"reference_preview": 0.8}),
+    ("reference preview 1.6 s (on)", {"reference_preview": 1.6}),
     # on the fallback before the eighth session: the AOFC fallback (docs/pefc_fa.md, "The AOFC
     # fallback", sixth session) and the capability fallback ("The capability fallback", seventh)
     ("previous fallback + AOFC's law", {**_PREVIOUS_FALLBACK, "fault_aware.fallback_law": "aofc"}),

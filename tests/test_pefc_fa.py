@@ -133,11 +133,12 @@ def pefc_fallback(d: dict) -> dict:
 def previous_defaults(d: dict) -> dict:
     """Set a scenario dict's pefc-fa back to the defaults before the heading-step change
     (yaw delta halved: 8000 -> 4000 on the paper, scaled alike on the BlueROV2; saturation by
-    priority; the fallback of :func:`pefc_fallback`): the tests that pin a measurement of those
-    defaults (docs/pefc_fa.md) use it."""
+    priority; the fallback of :func:`pefc_fallback`; no reference preview, ninth session): the
+    tests that pin a measurement of those defaults (docs/pefc_fa.md) use it."""
     fa = d["controller"]["pefc_fa"]
     fa["delta"] = [fa["delta"][0], fa["delta"][1], fa["delta"][2] / 2.0]
     fa["fault_aware"]["saturation"] = "priority"
+    fa["reference_preview"] = 0.0
     return pefc_fallback(d)
 
 
@@ -876,6 +877,8 @@ def test_the_fallbacks_yaw_gain_decides_the_bluerov2_with_lagging_thrusters(run)
     c = {key: [r * g for r, g in zip(ratio, (4690.0, 5800.0, 16000.0), strict=True)]}
     assert _bluerov2_realism("all", run) < 0.3
     assert _bluerov2_realism("all-repaired", run) > 2.0
+    # B and C were measured without the reference preview (ninth session), as here
+    b["controller.pefc_fa.reference_preview"] = c["controller.pefc_fa.reference_preview"] = 0.0
     assert _bluerov2_realism("all", run, **b) > 2.0
     assert _bluerov2_realism("all-repaired", run, **b) < 0.3
     assert _bluerov2_realism("all", run, **c) < 0.3

@@ -45,8 +45,7 @@ def test_zero_window_is_the_reference_itself_and_a_line_passes_unchanged():
     ref = Trapezoid()
     np.testing.assert_array_equal(preview_table(ref, 500, TS, 0.0), ref.evaluate(np.arange(500) * TS))
     line = Line(start=(1.0, -2.0), heading=0.7, speed=1.3)
-    np.testing.assert_allclose(preview_table(line, 800, TS, 1.5), line.evaluate(np.arange(800) * TS),
-                               atol=1e-9)
+    np.testing.assert_array_equal(preview_table(line, 800, TS, 1.5), line.evaluate(np.arange(800) * TS))
 
 
 def test_a_circles_heading_stays_on_its_branch_and_its_rate_is_kept():
@@ -129,13 +128,14 @@ def _paper_with(controller_section: str, window: float, duration: float = 200.0)
 def test_preview_cuts_the_heading_error_of_the_papers_steps():
     # 95 % of the steady heading error on `paper` is the recovery from its four heading steps
     # (docs/pefc_fa.md, "Heading"); a 1.2 s preview turns before them: pefc-fa's steady RMS
-    # heading falls by more than a quarter (0.0071 -> 0.0038 rad on this machine), and the
-    # compiled loop and the Python loop see the same table
+    # heading falls by more than a quarter (0.0071 -> 0.0038 rad on this machine; over 10 seeds
+    # 0.0068 -> 0.0029). (The position changes by a few mm either way from seed to seed: not
+    # asserted.)
     off = simulate(_paper_with("pefc_fa", 0.0), controller="pefc-fa", record_scenario=False)
     on = simulate(_paper_with("pefc_fa", 1.2), controller="pefc-fa", record_scenario=False)
     assert not off.diverged and not on.diverged
     assert on.metrics["rms_heading_error_steady"] < 0.75 * off.metrics["rms_heading_error_steady"]
-    assert on.metrics["rms_position_error_steady"] < off.metrics["rms_position_error_steady"]
+    assert on.metrics["rms_position_error_steady"] < 0.02
     assert on.dataset.attrs["reference_preview"] == 1.2 and "reference_preview" not in off.dataset.attrs
 
 
@@ -145,11 +145,12 @@ def test_aofc_and_the_baseline_take_a_preview_too():
         plain = simulate(_paper_with(section, 0.0, duration=70.0), controller=name, record_scenario=False)
         res = simulate(sc, controller=name, record_scenario=False)
         # on the straight start (x_d = t, y_d = 10 until 47 s) the window changes the reference by
-        # rounding only: the same run to 1e-6 N; from the first arc on, a different one, with a
+        # rounding only, so the controller gets the reference itself: the same run, bit for bit,
+        # until the first arc is within half a window (46.5 s); then a different one, with a
         # smaller heading error over the steps (52-70 s)
         t = res.dataset["time"].values
         cmd, cmd0 = res.dataset["command_raw"].values, plain.dataset["command_raw"].values
-        np.testing.assert_allclose(cmd[t < 40.0], cmd0[t < 40.0], rtol=0, atol=1e-6)
+        np.testing.assert_array_equal(cmd[t < 46.4], cmd0[t < 46.4])
         late = (t > 52.0) & (t < 70.0)
         assert np.max(np.abs(cmd[late] - cmd0[late])) > 1.0
         e3, e3_0 = res.dataset["e3"].values[late], plain.dataset["e3"].values[late]

@@ -32,9 +32,13 @@ def _paper(**over):
 
 @pytest.fixture(scope="module")
 def turn():
-    """The paper's reference up to the first heading step and 5 s past it, no faults."""
+    """The paper's reference up to the first heading step and 5 s past it, no faults; pefc-fa
+    also with its reference preview off (the feedback alone, docs/pefc_fa.md "Heading")."""
     sc = _paper(**{"simulation.duration": 58.0, "faults": []})
-    return sc, {c: simulate(sc, c, record_scenario=False).dataset for c in ("aofc", "pefc-fa")}
+    runs = {c: simulate(sc, c, record_scenario=False).dataset for c in ("aofc", "pefc-fa")}
+    blind = _paper(**{"simulation.duration": 58.0, "faults": [], "controller.pefc_fa.reference_preview": 0.0})
+    runs["pefc-fa without preview"] = simulate(blind, "pefc-fa", record_scenario=False).dataset
+    return sc, runs
 
 
 def test_the_paper_reference_steps_its_heading_at_the_arc_line_joins():
@@ -65,12 +69,18 @@ def test_aofc_recovers_the_step_within_a_few_times_the_bound(turn):
     ratio = {c: heading_step_bound(sc, ds, 53.0).ise_run / heading_step_bound(sc, ds, 53.0).ise_bound
              for c, ds in runs.items()}
     assert 1.0 < ratio["aofc"] < 2.0
-    assert ratio["pefc-fa"] > ratio["aofc"]  # the gap of docs/pefc_fa.md, "Heading"
+    assert ratio["pefc-fa without preview"] > ratio["aofc"]  # the gap of docs/pefc_fa.md, "Heading"
+    # with its 1.2 s preview pefc-fa reaches the step already turning: its error over the 3 s
+    # after the step is a fraction of AOFC's (0.05 here), though further above its own bound,
+    # which starts from that smaller error
+    ise = {c: heading_step_bound(sc, ds, 53.0).ise_run for c, ds in runs.items()}
+    assert ise["pefc-fa"] < 0.25 * ise["aofc"]
 
 
 def test_transient_stiffness_speeds_the_recovery_and_is_nothing_inside_its_band():
     slow = {"simulation.duration": 58.0, "faults": [], "controller.pefc_fa.delta": [3000.0, 2500.0, 4000.0],
-            "controller.pefc_fa.fault_aware.saturation": "priority"}  # the yaw loop before the change
+            "controller.pefc_fa.fault_aware.saturation": "priority",  # the yaw loop before the change
+            "controller.pefc_fa.reference_preview": 0.0}
     sc = _paper(**slow)
     base = heading_step_bound(sc, simulate(sc, "pefc-fa", record_scenario=False).dataset, 53.0).ise_run
     stiff = _paper(**slow, **{"controller.pefc_fa.transient_delta": [0.0, 0.0, 50000.0]})

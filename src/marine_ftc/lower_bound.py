@@ -832,7 +832,9 @@ def heading_step_bound(scenario, dataset, t_step: float, window: float = 3.0,
     leaves out: the quadratic damping, the Coriolis moment and the current, each small at these
     rates), held over each sample: ``min sum e3_k^2 Ts`` is a bounded linear least-squares problem
     (exact ZOH discretisation, scipy's ``lsq_linear``).  It ignores that surge and sway need
-    thrust at the same time, so no controller with these thrusters can do better.
+    thrust at the same time, so no controller with these thrusters can do better from that
+    state (one with a reference preview, :mod:`marine_ftc.preview`, reaches the step already
+    turning: a different state, so a lower bound).
     """
     from scipy.optimize import lsq_linear
     from scipy.signal import cont2discrete

@@ -14,6 +14,10 @@ rate and acceleration, instead of a jump no thruster can follow. The window repr
 lines exactly (it is symmetric and sums to one); on a curve it cuts inside by about
 ``var(w) x_d'' / 2`` (a radius-10 m arc at 1.25 m/s, ``W = 1.2`` s: 3.7 mm).
 
+Where the window changes the reference by rounding only (a straight stretch: less than
+:data:`SAME_TOLERANCE` in every column) the controller gets the reference's own row, so a run
+with a preview is bit for bit the run without one until a corner comes within ``W/2``.
+
 It looks ``W/2`` ahead, so it is not causal in the reference: it needs the trajectory to be
 known, as a planned one is. The error every metric measures is still against the reference
 itself (the tables of :func:`marine_ftc.sim.inputs.compile_tables`); only the controller's input
@@ -26,6 +30,12 @@ import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 
 from marine_ftc.config.references import PREVIEW_MIN_SAMPLES as MIN_SAMPLES
+
+#: a sample whose smoothed row differs from the reference's by less than this in every column
+#: (m, rad, m/s, rad/s, m/s^2, rad/s^2) is handed the reference's own row: on a straight stretch
+#: the window changes the reference by rounding only (~1e-12), which a controller's gains would
+#: otherwise amplify into a different run
+SAME_TOLERANCE = 1e-9
 
 
 def hann_weights(window: float, sample_time: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -67,6 +77,11 @@ def preview_table(reference, n_ticks: int, sample_time: float, window: float) ->
     out[:, 0:3] = win @ w0
     out[:, 3:6] = win @ w1
     out[:, 6:9] = win @ w2
+    own = ext[n:n + n_ticks]
     # the heading on the reference's own branch (its table may wrap where the unwrapped does not)
-    out[:, 2] += ext[n:n + n_ticks, 2] - pose[n:n + n_ticks, 2]
+    out[:, 2] += own[:, 2] - pose[n:n + n_ticks, 2]
+    # where the window changes nothing but rounding (a straight stretch) the reference itself,
+    # so that a preview leaves a run bit for bit unchanged until a corner comes within reach
+    same = np.max(np.abs(out - own), axis=1) < SAME_TOLERANCE
+    out[same] = own[same]
     return np.ascontiguousarray(out)

@@ -485,9 +485,11 @@ def pefc_fa_defaults() -> PEFCConfig:
     its yaw delta, the trigger's absolute threshold 0.5, a 0.05 s compensation filter and an
     infeasible demand met in its own direction, and a fallback that also starts on the identified
     capability (0.2) and runs AOFC's law with a 20 1/s yaw gain, handed over to the pefc law when
-    the yaw rate rings (1 rad/s) or in the start transient (docs/pefc_fa.md, "The escape")."""
+    the yaw rate rings (1 rad/s) or in the start transient (docs/pefc_fa.md, "The escape"); and a
+    1.2 s preview of the reference (docs/pefc_fa.md, "Reference preview")."""
     return PEFCConfig(
         delta=(3000.0, 2500.0, 8000.0),
+        reference_preview=1.2,
         trigger=TriggerConfig(d=0.5, m=0.5),
         observer=ObserverConfig(filter_time_constant=0.05),
         fault_compensation=False,
