@@ -802,13 +802,11 @@ def test_the_capability_fallback_leaves_paper_alone():
 
 def test_the_aofc_fallbacks_gains_scale_with_the_vehicle_like_aofcs():
     # the BlueROV2 built-ins are the paper's gains carried by the scaling rules: the nested
-    # fallback_aofc table gets exactly [controller.aofc]'s scaled gains, but for the yaw
-    # surface gain, half AOFC's in pefc-fa's defaults (docs/pefc_fa.md, "The escape")
+    # fallback_aofc table gets exactly [controller.aofc]'s scaled gains (AOFC's own in pefc-fa's
+    # defaults since the ninth session; docs/pefc_fa.md, "Reference preview")
     for name in ("paper", "bluerov2", "bluerov2-station"):
         c = builtin_scenario(name).controller
-        fb = c.pefc_fa.fault_aware.fallback_aofc
-        assert fb.model_copy(update={"surface_gain": c.aofc.surface_gain}) == c.aofc
-        assert fb.surface_gain == (c.aofc.surface_gain[0], c.aofc.surface_gain[1], c.aofc.surface_gain[2] / 2)
+        assert c.pefc_fa.fault_aware.fallback_aofc == c.aofc
         if name != "paper":
             assert c.aofc != builtin_scenario("paper").controller.aofc
 

@@ -484,7 +484,7 @@ def pefc_fa_defaults() -> PEFCConfig:
     (the allocation carries the faults), a quarter of the paper's surge and sway delta and half
     its yaw delta, the trigger's absolute threshold 0.5, a 0.05 s compensation filter and an
     infeasible demand met in its own direction, and a fallback that also starts on the identified
-    capability (0.2) and runs AOFC's law with a 20 1/s yaw gain, handed over to the pefc law when
+    capability (0.2) and runs AOFC's law on AOFC's gains, handed over to the pefc law when
     the yaw rate rings (1 rad/s) or in the start transient (docs/pefc_fa.md, "The escape"); and a
     1.2 s preview of the reference (docs/pefc_fa.md, "Reference preview")."""
     return PEFCConfig(
@@ -497,7 +497,6 @@ def pefc_fa_defaults() -> PEFCConfig:
                                      observer_uses_identified=True, latch_retest=True,
                                      fallback=True, saturation="direction",
                                      fallback_capability=0.2, fallback_law="aofc",
-                                     fallback_aofc=AOFCConfig(surface_gain=(2.0, 2.0, 20.0)),
                                      fallback_aofc_escape_rate=1.0))
 
 
