@@ -82,7 +82,8 @@ ABLATION = (
     # the whole of it back to the fourth session's, and the position escape (off) on
     ("fallback on the errors only (fallback_capability 0)", {"fault_aware.fallback_capability": 0.0}),
     ("pefc law (G^+) in the fallback", {"fault_aware.fallback_law": "pefc"}),
-    ("the eighth session's yaw gain 20 1/s in the fallback", {"fault_aware.fallback_aofc.surface_gain": [2.0, 2.0, 20.0]}),
+    ("the eighth session's yaw gain 20 1/s in the fallback",
+     {"fault_aware.fallback_aofc.surface_gain": [2.0, 2.0, 20.0]}),
     ("escape rate off", {"fault_aware.fallback_aofc_escape_rate": 0.0}),
     ("the fallback before the eighth session (all four back)", _PREVIOUS_FALLBACK),
     ("escape 3 x the thresholds (on)", {"fault_aware.fallback_aofc_escape": 3.0}),
