@@ -128,9 +128,9 @@ def _paper_with(controller_section: str, window: float, duration: float = 200.0)
 def test_preview_cuts_the_heading_error_of_the_papers_steps():
     # 95 % of the steady heading error on `paper` is the recovery from its four heading steps
     # (docs/pefc_fa.md, "Heading"); a 1.2 s preview turns before them: pefc-fa's steady RMS
-    # heading falls by more than a quarter (0.0071 -> 0.0038 rad on this machine; over 10 seeds
-    # 0.0068 -> 0.0029). (The position changes by a few mm either way from seed to seed: not
-    # asserted.)
+    # heading falls by more than a quarter (0.0071 -> 0.0038 rad on this machine; the 5-seed
+    # ablation of benchmarks/bench_pefc_fa.py: 0.0067 -> 0.0029). (The position changes by a few
+    # mm either way from seed to seed: not asserted.)
     off = simulate(_paper_with("pefc_fa", 0.0), controller="pefc-fa", record_scenario=False)
     on = simulate(_paper_with("pefc_fa", 1.2), controller="pefc-fa", record_scenario=False)
     assert not off.diverged and not on.diverged

@@ -77,7 +77,8 @@ BLUEROV2_SPEED_SCALE = 0.25
 #: PEFC-FA's compensation filter on the BlueROV2 built-ins, s (the rule would give 0.05 s)
 BLUEROV2_PEFC_FA_FILTER = 0.5
 #: PEFC-FA's fallback law on the BlueROV2 built-ins, whose T200s lag (docs/pefc_fa.md, "The
-#: escape"): AOFC's law, the paper's default, holds 58 of the 100 bluerov2-faults draws, G^+ 68
+#: escape"): with the eighth session's defaults AOFC's law (the paper's default, then at 20 1/s
+#: in yaw) held 58 of the 100 bluerov2-faults draws, G^+ 68 (67 with the ninth session's preview)
 BLUEROV2_PEFC_FA_FALLBACK_LAW = "pefc"
 
 #: the corners of the paper's trapezoidal search (Eqs. 58-60: x_d = t, y_d between 10 and 0 m,

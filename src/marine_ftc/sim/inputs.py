@@ -174,9 +174,9 @@ def compile_scenario(sc: Scenario, controller: str | Controller | None = None,
             "marine_ftc_version": __version__}
     fields = {f: getattr(tables, f) for f in RunTables.__dataclass_fields__}
     window = reference_preview_of(ctrl)
-    ctrl_ref = (preview_table(sc.reference, tables.n_ticks, tables.sample_time, window)
-                if window > 0 else None)
+    ctrl_ref = None
     if window > 0:
+        ctrl_ref = preview_table(sc.reference, tables.n_ticks, tables.sample_time, window)
         meta["reference_preview"] = window
     return SimulationInputs(**fields, controller=ctrl, meta=meta, controller_ref_tab=ctrl_ref)
 
