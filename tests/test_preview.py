@@ -167,8 +167,9 @@ def test_bad_windows_are_refused_by_check_and_run_alike(tmp_path, section, name)
         assert_check_and_run_refuse(tmp_path, d, f"controller.{section}.reference_preview")
     d["controller"][section]["reference_preview"] = 0.0
     if section == "pefc_fa":
-        d["controller"][section]["fault_aware"]["fallback_aofc"]["reference_preview"] = 1.0
-        assert_check_and_run_refuse(tmp_path, d, "controller.pefc_fa.fault_aware.fallback_aofc.reference_preview")
+        for bad in (1.0, 0.05):  # one problem for it, whatever the value
+            d["controller"][section]["fault_aware"]["fallback_aofc"]["reference_preview"] = bad
+            assert_check_and_run_refuse(tmp_path, d, "controller.pefc_fa.fault_aware.fallback_aofc.reference_preview")
 
 
 def test_the_window_scales_with_the_vehicles_time_scale():

@@ -440,7 +440,8 @@ class PEFCConfig(_RenamedKeys):
             if g < 0:
                 out.append((f"fault_aware.fallback_delta[{j}]", f"must be >= 0 (got {g})"))
         out += [(f"fault_aware.fallback_aofc.{field}", problem) for field, problem
-                in self.fault_aware.fallback_aofc.problems(n_thrusters, sample_time)]
+                in self.fault_aware.fallback_aofc.problems(n_thrusters, sample_time)
+                if field != "reference_preview"]  # refused above whatever its value
         escape = self.fault_aware.fallback_aofc_escape
         if 0 < escape < 1:
             out.append(("fault_aware.fallback_aofc_escape",
