@@ -755,6 +755,31 @@ def test_the_capability_fallback_starts_on_the_identified_loss_and_ends_after_re
         assert np.abs(ds["command"].values[t > 100.0, :2]).mean() > 20.0  # both used again
 
 
+def test_the_capability_fallback_ends_only_once_three_thrusters_regain_the_end_level():
+    # T2 dead and T4 at 0.25 over 60-100 s: two thrusters left above 0.3, T4 between the
+    # start level (0.2) and the end level. Without an end level the fallback ends while T4 is
+    # still weak, on an estimate that has recovered to just above 0.2; with 0.3 it runs without
+    # a break until after the recovery, and the thrusters are used again
+    fa = "controller.pefc_fa.fault_aware."
+    faults = [{"kind": "interruption", "thruster": 2, "start": 60.0, "end": 100.0},
+              {"kind": "loss_of_effectiveness", "thruster": 4, "start": 50.0, "end": 100.0, "zeta": 0.25}]
+
+    def run(end):
+        ds = simulate(_paper(**{"simulation.duration": 130.0, "faults": faults, fa + "fallback_capability_end": end}),
+                      controller="pefc-fa", record_scenario=False).dataset
+        return ds["time"].values, ds["diag_allocation_status"].values == 3, ds
+
+    t, on, _ = run(0.0)
+    t0 = _first(t, on, 50.0)
+    assert 60.0 < t0 < 100.0
+    assert not on[(t > t0) & (t < 100.0)].all()  # ended while T4 was still at 0.25
+    t, on, ds = run(0.3)
+    assert _first(t, on, 50.0) == t0  # the start is the same
+    assert on[(t >= t0) & (t < 100.0)].all()
+    assert not on[t > 110.0].any()
+    assert np.abs(ds["command"].values[t > 110.0, 1]).mean() > 20.0  # T2 used again
+
+
 def test_the_capability_fallbacks_own_law_runs_only_when_the_capability_started_it():
     fa = "controller.pefc_fa.fault_aware."
     hybrid = {fa + "fallback_capability": 0.2, fa + "fallback_law": "pefc", fa + "fallback_capability_law": "aofc"}
@@ -830,7 +855,8 @@ def test_bad_capability_and_escape_keys_are_refused_by_check_and_run_alike(tmp_p
     fa = d["controller"]["pefc_fa"]["fault_aware"]
     for key, bad in (("fallback_capability", 1.2), ("fallback_capability_time", -0.5),
                      ("fallback_capability_law", "simplex"), ("fallback_aofc_escape", 0.5),
-                     ("fallback_aofc_escape", -1.0), ("fallback_aofc_escape_rate", -1.0)):
+                     ("fallback_aofc_escape", -1.0), ("fallback_aofc_escape_rate", -1.0),
+                     ("fallback_capability_end", 1.5), ("fallback_capability_end", 0.1)):
         good = fa[key]
         fa[key] = bad
         assert_check_and_run_refuse(tmp_path, d, f"controller.pefc_fa.fault_aware.{key}")

@@ -358,6 +358,11 @@ class FaultAwareConfig(BaseModel):
         default=1.0, ge=0,
         description="s, with fallback_capability: how long the identified capability must stay short before "
         "the fallback starts (a brief dip of an estimate is not a lost thruster)")
+    fallback_capability_end: float = Field(
+        default=0.0, ge=0, le=1,
+        description="with fallback_capability: the identified effectiveness three thrusters must regain before "
+        "any fallback ends, >= fallback_capability (a hysteresis: an estimate that recovers to just above the "
+        "start level is no evidence of a usable thruster; 0: fallback_capability itself)")
     fallback_capability_law: Literal["same", "pefc", "aofc"] = Field(
         default="same",
         description="the law of a fallback the capability started (same: fallback_law); the one the errors "
@@ -442,6 +447,11 @@ class PEFCConfig(_RenamedKeys):
         out += [(f"fault_aware.fallback_aofc.{field}", problem) for field, problem
                 in self.fault_aware.fallback_aofc.problems(n_thrusters, sample_time)
                 if field != "reference_preview"]  # refused above whatever its value
+        cap, cap_end = self.fault_aware.fallback_capability, self.fault_aware.fallback_capability_end
+        if 0 < cap_end < cap:
+            out.append(("fault_aware.fallback_capability_end",
+                        f"must be 0 (= fallback_capability) or >= fallback_capability ({cap}): the fallback "
+                        f"would end on less than started it (got {cap_end})"))
         escape = self.fault_aware.fallback_aofc_escape
         if 0 < escape < 1:
             out.append(("fault_aware.fallback_aofc_escape",

@@ -86,6 +86,7 @@ def _fault_aware_values(fa: FaultAwareConfig, ts: float) -> dict[str, object]:
         "fa_fb_rotation_cos": fa.fallback_rotation_cos,
         "fa_fb_after_settling": _flag(fa.fallback_after_settling),
         "fa_fb_capability": fa.fallback_capability,
+        "fa_fb_capability_end": max(fa.fallback_capability_end, fa.fallback_capability),
         "fa_fb_capability_samples": float(round(fa.fallback_capability_time / ts)),
         "fa_fb_aofc": _flag(fa.fallback_law == "aofc"),
         "fa_fb_aofc_escape": fa.fallback_aofc_escape,

@@ -200,9 +200,10 @@ def fallback_supervisor(p, s, e, rate_error):
     below half the thresholds. With ``fa_fb_capability`` > 0 it also starts when fewer than three
     thrusters keep an identified effectiveness of at least that (a latched one: none) for
     ``fa_fb_capability_samples`` in a row, once the errors have settled -- then without
-    restarting the identification, whose estimate is the evidence -- and its calm samples count
-    only while three do. With ``fa_fb_aofc_escape`` or ``fa_fb_aofc_escape_rate`` > 0, ``fb_escaped``
-    is set (the kernel then runs the pefc law, not AOFC's, for the rest of the fallback) at the
+    restarting the identification, whose estimate is the evidence -- and any fallback's calm
+    samples then count only while three keep ``fa_fb_capability_end`` (>= ``fa_fb_capability``:
+    a hysteresis). With ``fa_fb_aofc_escape`` or ``fa_fb_aofc_escape_rate`` > 0, ``fb_escaped`` is set
+    (the kernel then runs the pefc law, not AOFC's, for the rest of the fallback) at the
     start of a fallback before the errors have first settled, and once the errors pass that
     multiple of the thresholds or ``|rate_error|`` (r - r_d, rad/s) that rate. Returns True while
     it runs."""
@@ -232,15 +233,21 @@ def fallback_supervisor(p, s, e, rate_error):
     if flag(p, P.fa_fb_after_settling):  # the start transient is not a fault
         start = start and settled[0] > 0.0
     lacking = False
+    regained = True
     lasting = False
     if capability > 0.0:  # the identified model: can three thrusters still meet any demand?
         rls_theta = view(s, S.rls_theta)
         latched = view(s, S.latched)
+        capability_end = value(p, P.fa_fb_capability_end)
         capable = 0
+        capable_end = 0
         for i in range(n):
             if latched[i] == 0.0 and rls_theta[i] >= capability:
                 capable += 1
+            if latched[i] == 0.0 and rls_theta[i] >= capability_end:
+                capable_end += 1
         lacking = capable < 3
+        regained = capable_end >= 3
         lack = view(s, S.fb_lack)
         lack[0] = lack[0] + 1.0 if lacking else 0.0
         lasting = lack[0] >= value(p, P.fa_fb_capability_samples) and settled[0] > 0.0
@@ -263,7 +270,7 @@ def fallback_supervisor(p, s, e, rate_error):
                 view(s, S.latched)[i] = 0.0
                 view(s, S.latch_count)[i] = 0.0
                 view(s, S.latch_age)[i] = 0.0
-    elif quiet and not lacking:
+    elif quiet and regained:
         calm[0] += 1.0
         if calm[0] >= value(p, P.fa_fallback_hold_samples):
             fb[0] = 0.0
