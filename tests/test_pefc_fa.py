@@ -780,6 +780,36 @@ def test_the_capability_fallback_ends_only_once_three_thrusters_regain_the_end_l
     assert np.abs(ds["command"].values[t > 110.0, 1]).mean() > 20.0  # T2 used again
 
 
+def test_a_thruster_held_at_one_command_is_not_latched_on_its_estimate():
+    # T3 out over 12-39 s, then healthy; T1 stuck at -220 N over 54-75 s. After its recovery the
+    # allocation holds T3 at one small command: its column cannot be told from the bias, and its
+    # estimate drifts to zero, so the latch drops a healthy thruster (at ~51 s) just before T1
+    # sticks. Counting only samples soon after T3's own command moved keeps it, and the vehicle
+    fa = "controller.pefc_fa.fault_aware."
+    faults = [{"kind": "interruption", "thruster": 3, "start": 12.0, "end": 39.0},
+              {"kind": "stuck", "thruster": 1, "start": 54.0, "end": 75.0, "bias": -220.0}]
+
+    def run(window):
+        ds = simulate(_paper(**{"simulation.duration": 120.0, "faults": faults,
+                                fa + "latch_excitation_window": window}), controller="pefc-fa",
+                      record_scenario=False).dataset
+        return ds["time"].values, ds
+
+    t, ds = run(0.0)
+    after = (t > 40.0) & (t < 60.0)
+    assert ds["diag_latched_3"].values[after].any()  # a healthy thruster latched
+    t, ds = run(1.0)
+    assert not ds["diag_latched_3"].values[t > 40.0].any()
+    ep = np.hypot(ds["e1"].values, ds["e2"].values)
+    assert ep[t > 40.0].max() < 0.05
+    assert not np.any(ds["diag_allocation_status"].values[t > 40.0] == 3)
+    # a dead thruster that the allocation keeps asking for is still latched: paper's T3, stuck
+    # from 40 s
+    ds = simulate(_paper(**{"simulation.duration": 60.0, fa + "latch_excitation_window": 1.0}),
+                  controller="pefc-fa", record_scenario=False).dataset
+    assert ds["diag_latched_3"].values[ds["time"].values > 40.0].mean() > 0.5
+
+
 def test_the_capability_fallbacks_own_law_runs_only_when_the_capability_started_it():
     fa = "controller.pefc_fa.fault_aware."
     hybrid = {fa + "fallback_capability": 0.2, fa + "fallback_law": "pefc", fa + "fallback_capability_law": "aofc"}
@@ -856,7 +886,8 @@ def test_bad_capability_and_escape_keys_are_refused_by_check_and_run_alike(tmp_p
     for key, bad in (("fallback_capability", 1.2), ("fallback_capability_time", -0.5),
                      ("fallback_capability_law", "simplex"), ("fallback_aofc_escape", 0.5),
                      ("fallback_aofc_escape", -1.0), ("fallback_aofc_escape_rate", -1.0),
-                     ("fallback_capability_end", 1.5), ("fallback_capability_end", 0.1)):
+                     ("fallback_capability_end", 1.5), ("fallback_capability_end", 0.1),
+                     ("latch_excitation_window", -1.0)):
         good = fa[key]
         fa[key] = bad
         assert_check_and_run_refuse(tmp_path, d, f"controller.pefc_fa.fault_aware.{key}")

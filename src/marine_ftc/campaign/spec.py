@@ -458,7 +458,8 @@ _LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.{k}" for c in ("pefc
 _LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.{k}" for c in ("pefc", "pefc_fa")
                                for k in ("fallback_aofc_escape", "fallback_aofc_escape_rate"))
 # the capability fallback's end threshold (docs/pefc_fa.md, tenth session)
-_LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.fallback_capability_end" for c in ("pefc", "pefc_fa"))
+_LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.{k}" for c in ("pefc", "pefc_fa")
+                               for k in ("fallback_capability_end", "latch_excitation_window"))
 # the reference preview (docs/pefc_fa.md, "Reference preview", ninth session)
 _LATER_SCENARIO_PATHS += tuple(f"controller.{c}.reference_preview"
                                for c in ("pefc", "pefc_fa", "aofc", "baseline"))

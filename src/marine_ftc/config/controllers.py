@@ -290,6 +290,11 @@ class FaultAwareConfig(BaseModel):
         description="allocation uses max(zeta_id, floor) until a latch: keeps a weak thruster excited")
     latch_time: float = Field(default=3.0, gt=0, description="s of commanded samples below zeta_dead before the latch")
     commanded_min: float = Field(default=20.0, ge=0, description="N, |command| above which a sample counts")
+    latch_excitation_window: float = Field(
+        default=0.0, ge=0,
+        description="s, > 0: a sample counts toward the latch only within this long after the thruster's own "
+        "held command last changed by excitation_min; a thruster held at one command cannot be told from the "
+        "bias, so its identified effectiveness is no evidence that it is dead (0: every commanded sample)")
     priority: tuple[Literal["surge", "sway", "yaw"], Literal["surge", "sway", "yaw"],
                     Literal["surge", "sway", "yaw"]] = Field(
         default=("surge", "yaw", "sway"), description="axes kept first when the demand is infeasible")

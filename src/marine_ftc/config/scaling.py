@@ -293,6 +293,7 @@ RULES: dict[type[BaseModel], dict[str, Rule]] = {
         "fallback_after_settling": _SAME,
         "fallback_capability": _SAME,
         "fallback_capability_end": _SAME,
+        "latch_excitation_window": ("s", "x s_t", lambda v, sc: v * sc.time),
         "fallback_capability_time": ("s", "x s_t", lambda v, sc: v * sc.time),
         "fallback_capability_law": _SAME,
         "fallback_aofc_escape": _SAME,

@@ -62,6 +62,7 @@ def _fault_aware_values(fa: FaultAwareConfig, ts: float) -> dict[str, object]:
         "fa_bias_scale": fa.bias_scale, "fa_zeta_dead": fa.zeta_dead,
         "fa_latch_samples": max(1.0, round(fa.latch_time / ts)),
         "fa_commanded_min": fa.commanded_min,
+        "fa_latch_excitation_samples": float(round(fa.latch_excitation_window / ts)),
         "fa_priority": [float(_AXES[a]) for a in fa.priority],
         "fa_zeta_floor": fa.zeta_floor, "fa_l2_weight": fa.l2_weight,
         "fa_bias_limit": fa.bias_limit, "fa_excitation_min": fa.excitation_min,

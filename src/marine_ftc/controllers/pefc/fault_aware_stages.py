@@ -44,10 +44,14 @@ def identify_effectiveness(p, s, x, first):
     m_id = n + 3
     rls_theta = view(s, S.rls_theta)
     rls_P = view(s, S.rls_P).reshape((m_id, m_id))
+    own_age = view(s, S.own_change_age)
     excited = False
     for i in range(n):  # only a change of the held commands tells effectiveness from bias
         if abs(applied[i] - applied_before[i]) >= value(p, P.fa_excitation_min):
             excited = True
+            own_age[i] = 0.0
+        else:
+            own_age[i] += 1.0
         applied_before[i] = applied[i]
     if flag(p, P.fa_reg_filter):
         filtered_regression(p, s, x, first, excited)
@@ -142,7 +146,10 @@ def filtered_regression(p, s, x, first, excited):
 def effective_zeta(p, s, zeta_eff):
     """The effectiveness the allocation and observer use: ``max(zeta_id, zeta_floor)``, 0 for
     a latched thruster; with ``fa_dead_latch`` a thruster whose ``zeta_id`` stays below
-    ``zeta_dead`` for ``fa_latch_samples`` commanded samples is latched dead for good."""
+    ``zeta_dead`` for ``fa_latch_samples`` commanded samples is latched dead for good. With
+    ``fa_latch_excitation_samples`` > 0 a sample counts only that soon after the thruster's own
+    command last changed by ``fa_excitation_min`` (``own_change_age``, kept by
+    :func:`identify_effectiveness`): a thruster held at one command is not identifiable."""
     n = int(value(p, HP.n))
     rls_theta = view(s, S.rls_theta)
     latch_count = view(s, S.latch_count)
@@ -151,6 +158,8 @@ def effective_zeta(p, s, zeta_eff):
     use_latch = flag(p, P.fa_dead_latch)
     use_retest = flag(p, P.fa_latch_retest)
     latch_age = view(s, S.latch_age)
+    own_age = view(s, S.own_change_age)
+    window = value(p, P.fa_latch_excitation_samples)
     for i in range(n):
         if use_retest and latched[i] > 0.0:  # re-test: back on probation, optimistic
             latch_age[i] += 1.0
@@ -159,7 +168,7 @@ def effective_zeta(p, s, zeta_eff):
         zeta_eff[i] = max(rls_theta[i], value(p, P.fa_zeta_floor))
         if use_latch and latched[i] == 0.0:
             if rls_theta[i] < value(p, P.fa_zeta_dead):
-                if abs(applied[i]) > value(p, P.fa_commanded_min):
+                if abs(applied[i]) > value(p, P.fa_commanded_min) and (window == 0.0 or own_age[i] < window):
                     latch_count[i] += 1.0
                     if latch_count[i] >= value(p, P.fa_latch_samples):
                         latched[i] = 1.0

@@ -42,6 +42,8 @@ PEFC_PARAMS, PEFC_STATE, PEFC_DIAG = controller_layouts(
         Field("fa_observer_uses_identified"), Field("fa_forgetting"), Field("fa_p0"),
         Field("fa_p_max"), Field("fa_bias_scale"), Field("fa_zeta_dead"),
         Field("fa_latch_samples"), Field("fa_commanded_min"),
+        Field("fa_latch_excitation_samples", 1, "samples after a thruster's own command change in which its "
+              "latch samples count (0: all)"),
         Field("fa_priority", 3, "axes 0 surge, 1 sway, 2 yaw, highest first"),
         Field("fa_zeta_floor"), Field("fa_l2_weight"), Field("fa_bias_limit"),
         Field("fa_excitation_min"),
@@ -97,6 +99,8 @@ PEFC_PARAMS, PEFC_STATE, PEFC_DIAG = controller_layouts(
         Field("latched", "n", "PEFC-FA: 1 for a thruster dropped as dead", default=0.0),
         Field("applied_before", "n", "PEFC-FA: applied command one sample earlier", default=0.0),
         Field("latch_age", "n", "PEFC-FA: samples since the latch", default=0.0),
+        Field("own_change_age", "n", "PEFC-FA: samples since the thruster's own command changed by "
+              "excitation_min", default=0.0),
         Field("fb_active", 1, "PEFC-FA: 1 while the pseudo-inverse fallback runs", default=0.0),
         Field("fb_calm", 1, "PEFC-FA: fallback samples below half the thresholds", default=0.0),
         Field("fb_err_f", 2, "PEFC-FA: low-passed position and heading errors (fallback_sustained)",
