@@ -51,10 +51,11 @@ ABLATION = (
     ("pseudo-inverse fallback off", {"fault_aware.fallback": False}),
     ("compensation filter 1 s (before issue 10)", {"observer.filter_time_constant": 1.0}),
     ("trigger m = 1 (before issue 10)", {"trigger.m": 1.0}),
-    ("PEFC-FA before issue 10 (all seven off)", {"fault_aware.latch_retest": False, "fault_aware.fallback": False,
+    ("PEFC-FA before issue 10 (all eight off)", {"fault_aware.latch_retest": False, "fault_aware.fallback": False,
                                                  "observer.filter_time_constant": 1.0, "trigger.m": 1.0,
                                                  "delta": [3000.0, 2500.0, 4000.0],
-                                                 "fault_aware.saturation": "priority", "reference_preview": 0.0}),
+                                                 "fault_aware.saturation": "priority", "reference_preview": 0.0,
+                                                 "fault_aware.latch_excitation_window": 0.0}),
     # issue 11 (off by default): the filtered regression and its thruster-lag model switched on
     ("filtered regression 0.5 s (issue 11, on)", {"fault_aware.regression_filter": 0.5}),
     ("filtered regression 0.5 s + lag model 0.1 s (on)", {"fault_aware.regression_filter": 0.5,
@@ -91,6 +92,12 @@ ABLATION = (
     ("reference preview off (before the ninth session)", {"reference_preview": 0.0}),
     ("reference preview 0.8 s (on)", {"reference_preview": 0.8}),
     ("reference preview 1.6 s (on)", {"reference_preview": 1.6}),
+    # the fallback's end level and the latch's excitation window (docs/pefc_fa.md, tenth session)
+    ("fallback ends at the start level (end level 0)", {"fault_aware.fallback_capability_end": 0.0}),
+    ("every commanded sample counts toward the latch (window 0)", {"fault_aware.latch_excitation_window": 0.0}),
+    ("both (the ninth session's defaults)", {"fault_aware.fallback_capability_end": 0.0,
+                                             "fault_aware.latch_excitation_window": 0.0}),
+    ("latch window 1 s (on)", {"fault_aware.latch_excitation_window": 1.0}),
     # on the fallback before the eighth session: the AOFC fallback (docs/pefc_fa.md, "The AOFC
     # fallback", sixth session) and the capability fallback ("The capability fallback", seventh)
     ("previous fallback + AOFC's law", {**_PREVIOUS_FALLBACK, "fault_aware.fallback_law": "aofc"}),

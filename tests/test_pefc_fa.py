@@ -123,9 +123,11 @@ def test_rls_recovers_effectiveness_and_bias():
 
 def pefc_fallback(d: dict) -> dict:
     """Set a scenario dict's pefc-fa fallback back to the one before the eighth session: started
-    by the errors only, on the pefc law (G^+), no escape (docs/pefc_fa.md, "The escape")."""
+    by the errors only, on the pefc law (G^+), no escape (docs/pefc_fa.md, "The escape"), ended at
+    the start level (no end level: tenth session)."""
     fa = d["controller"]["pefc_fa"]["fault_aware"]
-    fa.update(fallback_capability=0.0, fallback_law="pefc", fallback_aofc_escape_rate=0.0)
+    fa.update(fallback_capability=0.0, fallback_law="pefc", fallback_aofc_escape_rate=0.0,
+              fallback_capability_end=0.0)
     fa["fallback_aofc"]["surface_gain"] = list(d["controller"]["aofc"]["surface_gain"])
     return d
 
@@ -133,12 +135,14 @@ def pefc_fallback(d: dict) -> dict:
 def previous_defaults(d: dict) -> dict:
     """Set a scenario dict's pefc-fa back to the defaults before the heading-step change
     (yaw delta halved: 8000 -> 4000 on the paper, scaled alike on the BlueROV2; saturation by
-    priority; the fallback of :func:`pefc_fallback`; no reference preview, ninth session): the
+    priority; the fallback of :func:`pefc_fallback`; no reference preview, ninth session; every
+    commanded sample counting toward the latch, tenth): the
     tests that pin a measurement of those defaults (docs/pefc_fa.md) use it."""
     fa = d["controller"]["pefc_fa"]
     fa["delta"] = [fa["delta"][0], fa["delta"][1], fa["delta"][2] / 2.0]
     fa["fault_aware"]["saturation"] = "priority"
     fa["reference_preview"] = 0.0
+    fa["fault_aware"]["latch_excitation_window"] = 0.0
     return pefc_fallback(d)
 
 
@@ -886,7 +890,7 @@ def test_bad_capability_and_escape_keys_are_refused_by_check_and_run_alike(tmp_p
     for key, bad in (("fallback_capability", 1.2), ("fallback_capability_time", -0.5),
                      ("fallback_capability_law", "simplex"), ("fallback_aofc_escape", 0.5),
                      ("fallback_aofc_escape", -1.0), ("fallback_aofc_escape_rate", -1.0),
-                     ("fallback_capability_end", 1.5), ("fallback_capability_end", 0.1),
+                     ("fallback_capability_end", 1.5),
                      ("latch_excitation_window", -1.0)):
         good = fa[key]
         fa[key] = bad

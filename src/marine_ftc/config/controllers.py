@@ -366,8 +366,9 @@ class FaultAwareConfig(BaseModel):
     fallback_capability_end: float = Field(
         default=0.0, ge=0, le=1,
         description="with fallback_capability: the identified effectiveness three thrusters must regain before "
-        "any fallback ends, >= fallback_capability (a hysteresis: an estimate that recovers to just above the "
-        "start level is no evidence of a usable thruster; 0: fallback_capability itself)")
+        "any fallback ends (a hysteresis: an estimate that recovers to just above the start level is no "
+        "evidence of a usable thruster); the larger of this and fallback_capability applies (0: "
+        "fallback_capability itself)")
     fallback_capability_law: Literal["same", "pefc", "aofc"] = Field(
         default="same",
         description="the law of a fallback the capability started (same: fallback_law); the one the errors "
@@ -452,11 +453,6 @@ class PEFCConfig(_RenamedKeys):
         out += [(f"fault_aware.fallback_aofc.{field}", problem) for field, problem
                 in self.fault_aware.fallback_aofc.problems(n_thrusters, sample_time)
                 if field != "reference_preview"]  # refused above whatever its value
-        cap, cap_end = self.fault_aware.fallback_capability, self.fault_aware.fallback_capability_end
-        if 0 < cap_end < cap:
-            out.append(("fault_aware.fallback_capability_end",
-                        f"must be 0 (= fallback_capability) or >= fallback_capability ({cap}): the fallback "
-                        f"would end on less than started it (got {cap_end})"))
         escape = self.fault_aware.fallback_aofc_escape
         if 0 < escape < 1:
             out.append(("fault_aware.fallback_aofc_escape",
@@ -501,8 +497,10 @@ def pefc_fa_defaults() -> PEFCConfig:
     its yaw delta, the trigger's absolute threshold 0.5, a 0.05 s compensation filter and an
     infeasible demand met in its own direction, and a fallback that also starts on the identified
     capability (0.2) and runs AOFC's law on AOFC's gains, handed over to the pefc law when
-    the yaw rate rings (1 rad/s) or in the start transient (docs/pefc_fa.md, "The escape"); and a
-    1.2 s preview of the reference (docs/pefc_fa.md, "Reference preview")."""
+    the yaw rate rings (1 rad/s) or in the start transient (docs/pefc_fa.md, "The escape"), and
+    ends only once three thrusters are back at 0.4; a 1.2 s preview of the reference
+    (docs/pefc_fa.md, "Reference preview"); and a latch that counts only samples within 2 s of a
+    thruster's own command change (docs/pefc_fa.md, "The capability fallback's end level")."""
     return PEFCConfig(
         delta=(3000.0, 2500.0, 8000.0),
         reference_preview=1.2,
@@ -513,7 +511,8 @@ def pefc_fa_defaults() -> PEFCConfig:
                                      observer_uses_identified=True, latch_retest=True,
                                      fallback=True, saturation="direction",
                                      fallback_capability=0.2, fallback_law="aofc",
-                                     fallback_aofc_escape_rate=1.0))
+                                     fallback_aofc_escape_rate=1.0, fallback_capability_end=0.4,
+                                     latch_excitation_window=2.0))
 
 
 # ----------------------------------------------------------------------------- the section

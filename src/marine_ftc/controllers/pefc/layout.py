@@ -66,7 +66,7 @@ PEFC_PARAMS, PEFC_STATE, PEFC_DIAG = controller_layouts(
         Field("fa_fb_after_settling", 1, "1: the fallback waits until the errors first settle"),
         Field("fa_fb_capability", 1, "identified effectiveness three thrusters must keep (0: no such start)"),
         Field("fa_fb_capability_end", 1, "identified effectiveness three thrusters must regain before a fallback "
-              "ends (>= fa_fb_capability)"),
+              "ends (the larger of the key and fa_fb_capability)"),
         Field("fa_fb_capability_samples", 1, "samples the capability must stay short to start the fallback"),
         Field("fa_fb_capability_aofc", 1, "1: AOFC's law in a fallback the capability started"),
         Field("fa_fb_aofc", 1, "1: AOFC's law while the fallback runs (fallback_law = aofc)"),
