@@ -788,7 +788,8 @@ def test_a_thruster_held_at_one_command_is_not_latched_on_its_estimate():
     # T3 out over 12-39 s, then healthy; T1 stuck at -220 N over 54-75 s. After its recovery the
     # allocation holds T3 at one small command: its column cannot be told from the bias, and its
     # estimate drifts to zero, so the latch drops a healthy thruster (at ~51 s) just before T1
-    # sticks. Counting only samples soon after T3's own command moved keeps it, and the vehicle
+    # sticks. Counting only samples soon after T3's own command moved keeps it in the allocation,
+    # and the vehicle on its track
     fa = "controller.pefc_fa.fault_aware."
     faults = [{"kind": "interruption", "thruster": 3, "start": 12.0, "end": 39.0},
               {"kind": "stuck", "thruster": 1, "start": 54.0, "end": 75.0, "bias": -220.0}]

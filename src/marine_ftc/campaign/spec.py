@@ -457,7 +457,7 @@ _LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.{k}" for c in ("pefc
 # the hand-over from an AOFC fallback to the pefc law (docs/pefc_fa.md, eighth session)
 _LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.{k}" for c in ("pefc", "pefc_fa")
                                for k in ("fallback_aofc_escape", "fallback_aofc_escape_rate"))
-# the capability fallback's end threshold (docs/pefc_fa.md, tenth session)
+# the capability fallback's end level and the latch's excitation window (docs/pefc_fa.md, tenth session)
 _LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.{k}" for c in ("pefc", "pefc_fa")
                                for k in ("fallback_capability_end", "latch_excitation_window"))
 # the reference preview (docs/pefc_fa.md, "Reference preview", ninth session)
