@@ -66,15 +66,14 @@ def test_the_bound_is_below_every_run_and_falls_with_more_moment(turn):
 
 def test_aofc_recovers_the_step_within_a_few_times_the_bound(turn):
     sc, runs = turn
-    ratio = {c: heading_step_bound(sc, ds, 53.0).ise_run / heading_step_bound(sc, ds, 53.0).ise_bound
-             for c, ds in runs.items()}
+    bounds = {c: heading_step_bound(sc, ds, 53.0) for c, ds in runs.items()}
+    ratio = {c: b.ise_run / b.ise_bound for c, b in bounds.items()}
     assert 1.0 < ratio["aofc"] < 2.0
     assert ratio["pefc-fa without preview"] > ratio["aofc"]  # the gap of docs/pefc_fa.md, "Heading"
     # with its 1.2 s preview pefc-fa reaches the step already turning: its error over the 3 s
     # after the step is a fraction of AOFC's (0.05 here), though further above its own bound,
     # which starts from that smaller error
-    ise = {c: heading_step_bound(sc, ds, 53.0).ise_run for c, ds in runs.items()}
-    assert ise["pefc-fa"] < 0.25 * ise["aofc"]
+    assert bounds["pefc-fa"].ise_run < 0.25 * bounds["aofc"].ise_run
 
 
 def test_transient_stiffness_speeds_the_recovery_and_is_nothing_inside_its_band():
