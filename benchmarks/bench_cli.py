@@ -6,7 +6,9 @@ same run (the floor no command can beat).
     python benchmarks/bench_cli.py --only run,reproduce    # a subset (names below)
 
 Prints the median of ``--repeat`` runs of each command (after one warm-up run, so numba's
-cache is warm) and its ratio to ``python -c pass``.  ``--cold N`` adds ``marine-ftc reproduce
+cache is warm) and its ratio to ``python -c pass``.  ``check-outside`` is ``check calm`` with
+an outside Python controller (the example package ``examples/marine-ftc-pid``; skipped when
+it is not installed), which loads no numba.  ``--cold N`` adds ``marine-ftc reproduce
 --seeds 1`` with an empty cache, N times: each run points ``MARINE_FTC_CACHE`` at a fresh
 directory, so numba compiles every kernel again (what a fresh install pays once); the OS file
 cache stays warm.  Targets (issue "fast CLI"): run paper <= 1.5 s, check <= 0.5 s, reproduce
@@ -16,6 +18,7 @@ cache stays warm.  Targets (issue "fast CLI"): run paper <= 1.5 s, check <= 0.5 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import os
 import shutil
 import statistics
@@ -61,13 +64,15 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--cold", type=int, default=0, help="cold `reproduce --seeds 1` runs (0: none)")
-    ap.add_argument("--only", default="", help="comma-separated subset: check, controllers, export, "
-                    "example, run, reproduce")
+    ap.add_argument("--only", default="", help="comma-separated subset: check, check-outside, "
+                    "controllers, export, example, run, reproduce")
     args = ap.parse_args()
     out = Path(tempfile.mkdtemp())
     commands = {
         "python -c pass": ("", [*PY, "-c", "pass"]),
         "marine-ftc check paper": ("check", [*CLI, "check", "paper"]),
+        "marine-ftc check calm (outside PID)": ("check-outside", [*CLI, "check", "calm", "--controller",
+                                                                  "marine_ftc_pid.pid:PIDController"]),
         "marine-ftc controllers": ("controllers", [*CLI, "controllers"]),
         "marine-ftc scenario export paper": ("export", [*CLI, "scenario", "export", "paper"]),
         "marine-ftc campaign example": ("example", [*CLI, "campaign", "example"]),
@@ -76,6 +81,9 @@ def main() -> None:
                                                           "--out", str(out / "reproduce")]),
     }
     only = {s.strip() for s in args.only.split(",") if s.strip()}
+    if importlib.util.find_spec("marine_ftc_pid") is None:
+        print("marine-ftc check calm (outside PID): skipped (pip install -e examples/marine-ftc-pid)")
+        commands.pop("marine-ftc check calm (outside PID)")
     floor = None
     for name, (key, cmd) in commands.items():
         if key and only and key not in only:

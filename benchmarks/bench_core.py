@@ -4,7 +4,9 @@
 
 Prints, after compilation: us per RK4 plant step (compiled, and a plain-NumPy RK4 of the same
 model measured in this run as the baseline, with the ratio), us per controller step for each
-compiled controller, and the whole 200 s paper run in-process for each controller.
+compiled controller, the whole 200 s paper run in-process for each controller, and the strict
+lower bound on thrust of ``paper`` (:func:`marine_ftc.lower_bound.lower_bound`) against the
+pefc run.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ import time
 import numpy as np
 
 from marine_ftc.controllers.dispatch import controller_step
+from marine_ftc.lower_bound import lower_bound
 from marine_ftc.scenario import builtin_scenario, compile_scenario
 from marine_ftc.sim.inputs import compile_tables
 from marine_ftc.sim.kernels import TickLog, advance, plant_work
@@ -79,6 +82,7 @@ def main() -> None:
     print(f"plant RK4 step: compiled {t_plant:.3f} us, plain NumPy {t_np:.1f} us "
           f"(ratio {t_np / t_plant:.0f}x)")
 
+    runs = {}
     for name in ("baseline", "pefc", "pfc", "aofc"):
         inp_c = compile_scenario(sc, controller=name)
         ctrl = inp_c.controller
@@ -103,6 +107,11 @@ def main() -> None:
         t_py = best(ctrl_steps, 1) / m * 1e6
         print(f"{name:9s} whole 200 s run {t_run:.3f} s in-process; controller step in the "
               f"compiled loop {per_ctrl:.2f} us (called from Python: {t_py:.2f} us)")
+        runs[name] = t_run
+
+    lower_bound(builtin_scenario("paper-fault-free"))  # numba caches warm
+    t_lb = best(lambda: lower_bound(sc), args.repeat)
+    print(f"lower bound of paper {t_lb:.3f} s ({t_lb / runs['pefc']:.1f}x the pefc run)")
 
 
 if __name__ == "__main__":

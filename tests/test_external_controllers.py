@@ -8,7 +8,6 @@ import json
 import subprocess
 import sys
 import textwrap
-import time
 import tomllib
 
 import numpy as np
@@ -251,23 +250,21 @@ def test_installed_controllers_are_listed_and_named_like_built_ins():
     assert r.exit_code == 2 and "pid-qp" in r.output  # the known list includes installed ones
 
 
-def test_check_of_an_outside_python_controller_loads_no_numba_and_is_fast():
+def test_check_of_an_outside_python_controller_loads_no_numba():
+    # its speed is a benchmark (benchmarks/bench_cli.py, check-outside), not a timed test
     code = f"""
-        import sys, time
+        import sys
         from typer.testing import CliRunner
         from marine_ftc.cli import app
-        t = time.perf_counter()
         for args in (["check", "calm"], ["check", "calm", "--controller", "pid"],
                      ["check", "calm", "--controller", {PID!r}]):
             result = CliRunner().invoke(app, args)
             assert result.exit_code == 0, result.output
-        print("numba" in sys.modules, time.perf_counter() - t)
+        print("numba" in sys.modules)
     """
-    t0 = time.perf_counter()
     out = subprocess.run([sys.executable, "-c", textwrap.dedent(code)], capture_output=True,
                          text=True, check=True, timeout=120).stdout.split()
-    assert out[0] == "False"
-    assert float(out[1]) < 1.0 and time.perf_counter() - t0 < 10.0
+    assert out == ["False"]
 
 
 # ----------------------------------------------------------------------------- campaigns

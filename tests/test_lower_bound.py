@@ -8,7 +8,6 @@ closed form: the dual feasible set {lambda : |g_i . lambda| <= 1} is the octahed
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -149,12 +148,9 @@ def test_trapezoid_has_eight_velocity_jumps_and_no_acceleration_spike():
     assert lb.strict_applied < lb.consistent_applied
 
 
-def test_paper_scenario_is_fast_and_partly_infeasible():
-    sc = builtin_scenario("paper")
-    lower_bound(builtin_scenario("paper-fault-free"))  # numba caches warm
-    t0 = time.perf_counter()
-    lb = lower_bound(sc)
-    assert time.perf_counter() - t0 < 5.0
+def test_paper_scenario_is_partly_infeasible():
+    # its speed is a benchmark (benchmarks/bench_core.py, "lower bound of paper"), not a test
+    lb = lower_bound(builtin_scenario("paper"))
     share = lb.infeasible_duration / 200.0
     assert 0.05 < share < 0.4  # only after T3 sticks, when T1's effectiveness is low
     assert all(t0 >= 40.0 for t0, _ in lb.infeasible_intervals)
