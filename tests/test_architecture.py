@@ -129,8 +129,10 @@ def test_no_function_level_import_of_the_package_outside_the_cli():
 
 
 def _fresh(code: str) -> str:
+    # 600 s: a fresh clone's first simulation compiles its kernels (~80 s for aofc on an idle
+    # 2-core machine, more beside another test worker); the cache only helps once warm
     out = subprocess.run([sys.executable, "-c", textwrap.dedent(code)], capture_output=True,
-                         text=True, check=True, timeout=120)
+                         text=True, check=True, timeout=600)
     return out.stdout.strip()
 
 

@@ -70,7 +70,9 @@ def test_the_augmented_jacobian_agrees_with_scipy_differentiate():
         return out.reshape(xs.shape)
 
     ref = jacobian(vec, X9).df
-    assert np.allclose(F, ref, rtol=1e-8, atol=1e-10)
+    # atol 1e-8 against entries up to 1: scipy's finite differences leave ~1e-10 where the
+    # exact entry is 0 with some BLAS kernels (a wrong Jacobian entry is off by far more)
+    assert np.allclose(F, ref, rtol=1e-8, atol=1e-8)
     assert np.all(np.diag(F[3:6, 6:]) > 0.0)  # the bias reaches the velocities
 
 

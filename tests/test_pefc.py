@@ -195,7 +195,7 @@ def test_printed_variant_never_raises_for_any_gains(psi, chi, a_scale, eps_scale
 
 # ------------------------------------------------------------------ command line
 
-def _cli(*args, timeout=240):
+def _cli(*args, timeout=600):  # a cold cache compiles pefc's kernels first (~140 s idle, 2 cores)
     env = dict(os.environ, MPLBACKEND="Agg")
     exe = shutil.which("marine-ftc")  # the installed entry point, as a user runs it
     cmd = [exe] if exe else [sys.executable, "-m", "marine_ftc.cli"]

@@ -561,12 +561,12 @@ def test_run_190_needs_an_earlier_fallback_start():
     # the fallback starts at the first sample the heading error passes its threshold; at 0.2 rad
     # (~162 s) that is too late, the pseudo-inverse does not recover the draw; the same fallback
     # started at 0.1 rad (~161 s) holds it. (The times move by ~1 s between CPUs -- numba
-    # compiles for the host -- and the end error at 0.2 rad from 1.1 m to over 2 m; the order
-    # does not.)
+    # compiles for the host, BLAS picks its kernels -- and the end error at 0.2 rad from 1.1 m to
+    # over 2 m; the order does not, so the window is wide.)
     t, on, ep, ds = _fb(_RUN_190, 180.0, fallback_heading=0.2)
     late = _first(t, on, 100.0)
     assert late == _first_excess(t, ds["e3"].values, 0.2, 100.0)
-    assert 160.0 < late < 164.0
+    assert 150.0 < late < 175.0
     assert ep[t > 175].max() > 0.5
     t, on, ep, ds = _fb(_RUN_190, 180.0, fallback_heading=0.1)
     early = _first(t, on, 100.0)
@@ -583,7 +583,7 @@ def test_run_229_starts_the_fallback_earlier_from_0_1_rad():
     t, on, ep, ds = _fb(_RUN_229, 200.0, fallback_heading=0.2)
     late = _first(t, on, 100.0)
     assert late == _first_excess(t, ds["e3"].values, 0.2, 100.0)
-    assert 118.0 < late < 121.0
+    assert 110.0 < late < 130.0  # 119.6 s here; a window, not a time (it moves between CPUs)
     assert ep.max() > 2.0
     t, on, _, ds = _fb(_RUN_229, 150.0, fallback_heading=0.1)
     early = _first(t, on, 100.0)
@@ -592,25 +592,29 @@ def test_run_229_starts_the_fallback_earlier_from_0_1_rad():
 
 
 def test_sustained_error_starts_the_fallback_in_time():
-    # fallback_sustained: the errors low-passed over 0.25 s start it at half the thresholds
+    # fallback_sustained: the errors low-passed over 0.25 s start it at half the thresholds,
+    # before the heading error has passed the instant threshold (0.2 rad). When is not asserted:
+    # the low-passed error peaks near its 0.1 rad level, so the start moves by ~10 s (161.4 s
+    # here, 173.2 s with another BLAS's kernels) where the peak falls just short
     t, on, ep, ds = _fb(_RUN_190, 180.0, fallback_heading=0.2, fallback_sustained=0.25)
     start = _first(t, on, 100.0)
-    assert 160.0 < start < 162.0
+    assert start > 150.0
     e3 = np.abs(ds["e3"].values)
-    assert e3[(t > start - 0.01) & (t < start + 0.01)].max() < 0.2  # before the instant threshold
+    assert e3[(t > 100.0) & (t <= start)].max() < 0.2  # before the instant threshold
     assert np.all(~on[(t > 10.0) & (t < 150.0)])  # not before the faults bite
     assert ep[t > 150].max() < 0.2
     assert ds["diag_zeta_id_1"].values[on].min() == 1.0  # the pseudo-inverse's healthy model
 
 
 def test_fallback_every_sample_drops_the_held_commands_while_the_error_is_large():
-    # run 229: in the fallback (from 119.6 s) the trigger holds T2's and T3's commands for tens
+    # run 229: in the fallback (from ~119.6 s) the trigger holds T2's and T3's commands for tens
     # of seconds while the position error grows past 2.5 m; updating every sample holds it
     t, on, ep, _ = _fb(_RUN_229, 165.0, fallback_heading=0.2)
-    assert _first(t, on, 100.0) == pytest.approx(119.6, abs=0.1)
+    first = _first(t, on, 100.0)
+    assert 110.0 < first < 130.0
     assert ep.max() > 2.5
     t, on2, ep2, ds = _fb(_RUN_229, 165.0, fallback_heading=0.2, fallback_every_sample=True)
-    np.testing.assert_array_equal(on2[t < 119.6], on[t < 119.6])  # the same until the fallback
+    np.testing.assert_array_equal(on2[t < first], on[t < first])  # the same until the fallback
     assert ep2.max() < 2.0
     events = ds["diag_n_events"].values
     start = _first(t, on2, 100.0)
@@ -728,7 +732,7 @@ def test_a_fallback_after_settling_ignores_the_start_transient_only():
     t, on, _, _ = _fb(_RUN_229, 145.0, fallback_heading=0.2)
     t2, on2, _, _ = _fb(_RUN_229, 145.0, fallback_heading=0.2, fallback_after_settling=True)
     assert _first(t2, on2, 100.0) == _first(t, on, 100.0)
-    assert 118.0 < _first(t, on, 100.0) < 121.0
+    assert 110.0 < _first(t, on, 100.0) < 130.0
     np.testing.assert_array_equal(on2, on)
 
 

@@ -404,4 +404,6 @@ def test_R14_unfiltered_compensation_limit_cycle():
     m = window(on.dataset, 60.0, 100.0)
     s_on, s_off = sat_share(on.dataset, m), sat_share(off.dataset, m)
     assert s_off > 0.5 and s_on < 0.25, (s_on, s_off)  # measured 0.70 vs 0.06
-    assert rms_pos(off.dataset, m) > 1.5 * rms_pos(on.dataset, m)  # measured 2.2x
+    # measured 2.2x here and 5.1x with another BLAS's kernels: the limit cycle's RMS moves with
+    # the last bits, so the margin is wide; the saturation shares above are the robust part
+    assert rms_pos(off.dataset, m) > 1.2 * rms_pos(on.dataset, m)
