@@ -29,6 +29,10 @@ capability fallback's end level").
 ``--set-path controller.kinematic.law=\"rotation\"`` sets a key outside the controller's section
 (by its full path; in the copies of ``--controller`` only).
 
+``--draws families`` runs :data:`FAMILIES`, the draws of the eleventh session's table of the two
+families of loss (docs/pefc_fa.md, "What stands in the way", eleventh session; several are
+held-out draws, so it is a diagnosis, not a tuning set).
+
 ``--draws 7:121,7:373`` replaces the list (campaign seed:run): the held-out copies of
 ``docs/pefc_fa.md`` ("Robust survival") are
 
@@ -55,6 +59,14 @@ HARD = (
     (11, 12), (11, 15), (11, 16), (11, 89), (11, 99), (11, 141), (11, 146), (11, 172),
     (12, 110), (12, 147), (12, 188), (12, 237), (12, 240), (12, 245), (12, 279), (12, 284),
     (12, 291), (12, 306), (12, 327), (12, 336), (12, 359), (12, 388),
+)
+
+#: the draws of docs/pefc_fa.md's table of the two families of loss (eleventh session): the
+#: losses pefc holds, the ones aofc holds, and four that today's defaults hold
+FAMILIES = (
+    (12, 237), (12, 386), (53, 283), (11, 260), (103, 256), (109, 185), (109, 329),
+    (53, 366), (2024, 173),
+    (12, 358), (12, 4), (2024, 46), (11, 146),
 )
 
 
@@ -87,10 +99,16 @@ def main() -> None:
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     ap.add_argument("--set-path", action="append", default=[], metavar="PATH=VALUE",
                     help="a scenario key by its full dotted path, e.g. controller.kinematic.law=\"rotation\"")
-    ap.add_argument("--draws", default="", metavar="SEED:RUN,...", help="other draws than the hard tuning ones")
+    ap.add_argument("--draws", default="", metavar="SEED:RUN,...",
+                    help="other draws than the hard tuning ones; `families`: the eleventh session's table")
     args = ap.parse_args()
     sets = {k: json.loads(v) for k, v in (s.split("=", 1) for s in args.set)}
-    draws = tuple(tuple(int(x) for x in d.split(":")) for d in args.draws.split(",")) if args.draws else HARD
+    if args.draws == "families":
+        draws = FAMILIES
+    elif args.draws:
+        draws = tuple(tuple(int(x) for x in d.split(":")) for d in args.draws.split(","))
+    else:
+        draws = HARD
     paths = {k: json.loads(v) for k, v in (s.split("=", 1) for s in args.set_path)}
     work = tasks(args.controller, args.copies, sets, draws, paths)
     t0 = time.perf_counter()
