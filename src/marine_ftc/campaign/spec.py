@@ -460,6 +460,10 @@ _LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.{k}" for c in ("pefc
 # the capability fallback's end level and the latch's excitation window (docs/pefc_fa.md, tenth session)
 _LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.{k}" for c in ("pefc", "pefc_fa")
                                for k in ("fallback_capability_end", "latch_excitation_window"))
+# the AOFC fallback's softer yaw while the lateral thrust leads (docs/pefc_fa.md, "The lateral lead")
+_LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.{k}" for c in ("pefc", "pefc_fa")
+                               for k in ("fallback_aofc_lead_yaw", "fallback_aofc_lead",
+                                         "fallback_aofc_lead_heading", "fallback_aofc_lead_speed"))
 # the reference preview (docs/pefc_fa.md, "Reference preview", ninth session)
 _LATER_SCENARIO_PATHS += tuple(f"controller.{c}.reference_preview"
                                for c in ("pefc", "pefc_fa", "aofc", "baseline"))

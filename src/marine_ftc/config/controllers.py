@@ -384,6 +384,26 @@ class FaultAwareConfig(BaseModel):
         default=0.0, ge=0,
         description="rad/s, > 0: a fallback running AOFC's law also hands over to the pefc law once the yaw-rate "
         "error |r - r_d| exceeds this: AOFC's yaw loop ringing against slower thrusters (0: never)")
+    fallback_aofc_lead_yaw: float = Field(
+        default=1.0, gt=0, le=1,
+        description="< 1: while the identified lateral thrust acts ahead of the centre in the direction of "
+        "travel (the lateral lead, e.g. only the front thrusters left), a fallback running AOFC's law scales "
+        "its yaw surface gain to this share: sway and yaw then share the one input those thrusters give, and "
+        "a heading given away turns the vehicle the way it must go, so the position is kept rather than the "
+        "heading; behind the centre the heading loop stays stiff (docs/pefc_fa.md, \"The lateral lead\") "
+        "(1: off)")
+    fallback_aofc_lead: tuple[float, float] = Field(
+        default=(0.35, 0.6),
+        description="with fallback_aofc_lead_yaw: the lateral lead (-1: all lateral thrust behind the centre, "
+        "+1: all ahead) from which the yaw gain softens, and at which it reaches the share")
+    fallback_aofc_lead_heading: float = Field(
+        default=0.4, gt=0,
+        description="rad, with fallback_aofc_lead_yaw: the heading error at which the full yaw gain is back "
+        "(softened only below half of it), so that the heading given away stays bounded")
+    fallback_aofc_lead_speed: float = Field(
+        default=0.1, gt=0,
+        description="m/s, with fallback_aofc_lead_yaw: the surge speed below which there is no lead (no "
+        "direction of travel)")
     fallback_aofc: AOFCConfig = Field(
         default_factory=AOFCConfig, description="AOFC's gains for fallback_law = aofc ([controller.aofc]'s defaults)")
     regression_filter: float = Field(
@@ -460,6 +480,10 @@ class PEFCConfig(_RenamedKeys):
                         f"(got {escape})"))
         if len(set(self.fault_aware.priority)) != 3:
             out.append(("fault_aware.priority", "must name surge, sway and yaw once each"))
+        lo, hi = self.fault_aware.fallback_aofc_lead
+        if not -1.0 <= lo < hi <= 1.0:
+            out.append(("fault_aware.fallback_aofc_lead",
+                        f"must be [from, full] with -1 <= from < full <= 1 (got [{lo}, {hi}])"))
         return out
 
 
@@ -512,7 +536,7 @@ def pefc_fa_defaults() -> PEFCConfig:
                                      fallback=True, saturation="direction",
                                      fallback_capability=0.2, fallback_law="aofc",
                                      fallback_aofc_escape_rate=1.0, fallback_capability_end=0.4,
-                                     latch_excitation_window=2.0))
+                                     latch_excitation_window=2.0, fallback_aofc_lead_yaw=0.25))
 
 
 # ----------------------------------------------------------------------------- the section

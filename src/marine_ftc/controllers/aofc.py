@@ -90,13 +90,15 @@ _S_SIGNATURE = AOFC_STATE.signature
 
 
 @njit(cache=True, inline="always")
-def aofc_law(p, s, x, kin, i_k_s, rho0, eps, i_rate, i_leak, model_compensation, i_kh, cmd, f, tau):
+def aofc_law(p, s, x, kin, i_k_s, rho0, eps, i_rate, i_leak, model_compensation, i_kh, cmd, f, tau,
+             yaw_scale=1.0):
     """AOFC's law on the kinematic outputs ``kin``: fill ``cmd`` (n, saturated), ``f`` and
     ``tau`` (3, the nominal force); adapt the gains ``s[i_kh:i_kh + 4]`` over the sample.
 
     The gains are read at the offsets given (``i_k_s``: K, ``i_rate``: gamma, ``i_leak``:
     sigma), so that AOFC's kernel and PEFC-FA's AOFC fallback (``fault_aware.fallback_law``)
-    run the same law on their own packed arrays. Returns ``(kappa, |s|)``.
+    run the same law on their own packed arrays; ``yaw_scale`` multiplies the yaw surface gain
+    (PEFC-FA's ``fault_aware.fallback_aofc_lead_yaw``; 1 in AOFC itself). Returns ``(kappa, |s|)``.
     """
     n = int(value(p, HP.n))
     ts = value(p, HP.sample_time)
@@ -116,7 +118,8 @@ def aofc_law(p, s, x, kin, i_k_s, rho0, eps, i_rate, i_leak, model_compensation,
     for a in range(3):
         sa = kin[Kin.y_e + a]
         s2 += sa * sa
-        tau[a] = plant[a] * (kin[Kin.dy_d + a] - p[i_k_s + a] * sa) - kin[Kin.u_p + a] + f[a]
+        k_a = p[i_k_s + a] * yaw_scale if a == 2 else p[i_k_s + a]
+        tau[a] = plant[a] * (kin[Kin.dy_d + a] - k_a * sa) - kin[Kin.u_p + a] + f[a]
     s_norm = math.sqrt(s2)
     y_norm = math.sqrt(y2)
     # regressor phi = [1, |Y|, |Y|^2, |sat(G^+ tau_n)| / |theta_max|] (|Y| read in m/s, so

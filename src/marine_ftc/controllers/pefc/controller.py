@@ -95,6 +95,8 @@ def _fault_aware_values(fa: FaultAwareConfig, ts: float) -> dict[str, object]:
         "fa_fb_capability_aofc": _flag((fa.fallback_law if fa.fallback_capability_law == "same"
                                         else fa.fallback_capability_law) == "aofc"),
         **aofc_gain_values(fa.fallback_aofc, prefix="fa_aofc_"),
+        "fa_aofc_lead_yaw": fa.fallback_aofc_lead_yaw, "fa_aofc_lead": fa.fallback_aofc_lead,
+        "fa_aofc_lead_heading": fa.fallback_aofc_lead_heading, "fa_aofc_lead_speed": fa.fallback_aofc_lead_speed,
     }
 
 

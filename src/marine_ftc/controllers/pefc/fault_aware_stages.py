@@ -343,3 +343,58 @@ def fault_aware_allocation(p, s, zeta_eff, tau, law):
     for i in range(n):
         law[i] = log_projection_inverse(min(max(thr[i], -theta_max[i]), theta_max[i]), theta_max[i])
     return status
+
+
+@njit(cache=True)
+def lateral_lead(p, s, u):
+    """Where the identified lateral thrust acts along the vehicle, in the direction of travel:
+    +1 all of it ahead of the centre, -1 all behind, 0 balanced (or ``|u|`` below
+    ``fa_aofc_lead_speed``).
+
+    Thruster i's sway force ``G[1, i] u_i`` comes with the yaw moment ``G[2, i] u_i``, so it acts
+    as if applied on the centreline at ``x_i = G[2, i] / G[1, i]`` (its line of action's crossing).
+    The lead is the mean of ``x_i`` weighted by ``|G[1, i]|`` x the identified effectiveness
+    (a latched thruster: none), over the largest ``|x_i|``, signed by the surge velocity ``u``.
+    With thrust only ahead, a sway demand turns the bow the way the vehicle must go and travel
+    carries it there; with thrust only behind it turns the bow away (the non-minimum-phase case),
+    so only a stiff heading keeps the position (docs/pefc_fa.md, "The lateral lead")."""
+    n = int(value(p, HP.n))
+    if abs(u) < value(p, P.fa_aofc_lead_speed):
+        return 0.0
+    g = view(p, HP.g)
+    zeta = view(s, S.rls_theta)
+    latched = view(s, S.latched)
+    lever = 0.0
+    num = 0.0
+    den = 0.0
+    for i in range(n):
+        gy = abs(g[n + i])
+        if gy < 1e-9:  # no lateral force
+            continue
+        xi = g[2 * n + i] / g[n + i]
+        lever = max(lever, abs(xi))
+        if latched[i] != 0.0:
+            continue
+        w = gy * min(max(zeta[i], 0.0), 1.0)
+        num += w * xi
+        den += w
+    if den <= 0.0 or lever <= 0.0:
+        return 0.0
+    return num / (den * lever) * (1.0 if u > 0.0 else -1.0)
+
+
+@njit(cache=True)
+def lead_yaw_scale(p, s, u, e3):
+    """The AOFC fallback's yaw surface gain factor (``fa_aofc_lead_yaw`` < 1): 1 up to a lateral
+    lead (:func:`lateral_lead`) of ``fa_aofc_lead[0]``, falling linearly to ``fa_aofc_lead_yaw``
+    at ``fa_aofc_lead[1]``; the full gain returns linearly as ``|e3|`` goes from half
+    ``fa_aofc_lead_heading`` to all of it, so the heading given away stays bounded."""
+    share = value(p, P.fa_aofc_lead_yaw)
+    if share >= 1.0:
+        return 1.0
+    lo_hi = view(p, P.fa_aofc_lead)
+    lead = lateral_lead(p, s, u)
+    give = min(max((lead - lo_hi[0]) / (lo_hi[1] - lo_hi[0]), 0.0), 1.0)
+    h = value(p, P.fa_aofc_lead_heading)
+    stiff = min(max(2.0 * abs(e3) / h - 1.0, 0.0), 1.0)
+    return 1.0 - (1.0 - share) * give * (1.0 - stiff)

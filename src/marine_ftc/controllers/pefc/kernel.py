@@ -37,6 +37,7 @@ from marine_ftc.controllers.pefc.fault_aware_stages import (
     fault_aware_allocation,
     hold_latched_at_zero,
     identify_effectiveness,
+    lead_yaw_scale,
     update_every_sample,
 )
 from marine_ftc.controllers.pefc.layout import PEFC_DIAG, PEFC_PARAMS, PEFC_STATE
@@ -104,7 +105,8 @@ def pefc_step(p, s, t, x, ref, cmd, diag):
         aofc_law(p, s, x, kin, at(p, P.fa_aofc_surface_gain), value(p, P.fa_aofc_rho0),
                  value(p, P.fa_aofc_boundary_layer), at(p, P.fa_aofc_adaptation_rate),
                  at(p, P.fa_aofc_leakage), flag(p, P.fa_aofc_model_compensation),
-                 at(s, S.aofc_k_hat), aofc_cmd, np.zeros(3), np.zeros(3))
+                 at(s, S.aofc_k_hat), aofc_cmd, np.zeros(3), np.zeros(3),
+                 lead_yaw_scale(p, s, x[3], kin[Kin.e + 2]))  # softer yaw while the lateral thrust leads
     if fallback and aofc_fallback:  # its command, realised exactly through P^-1 (Eq. 15)
         alloc_status = 3
         theta_max = view(p, HP.theta_max)

@@ -80,6 +80,13 @@ PEFC_PARAMS, PEFC_STATE, PEFC_DIAG = controller_layouts(
         Field("fa_aofc_adaptation_rate", 4, "fallback AOFC: gamma_j"),
         Field("fa_aofc_leakage", 4, "fallback AOFC: sigma_j"),
         Field("fa_aofc_model_compensation", 1, "fallback AOFC: add the nominal f_hat(Y)"),
+        Field("fa_aofc_lead_yaw", 1, "fallback AOFC: share of the yaw surface gain while the lateral thrust "
+              "leads (1: off)"),
+        Field("fa_aofc_lead", 2, "fallback AOFC: lateral lead from which the yaw gain softens, and at which "
+              "it is all soft"),
+        Field("fa_aofc_lead_heading", 1, "fallback AOFC: |e3|, rad, at which the full yaw gain is back "
+              "(soft below half)"),
+        Field("fa_aofc_lead_speed", 1, "fallback AOFC: |u|, m/s, below which there is no lead"),
     ),
     state=(
         Field("y_hat", 3, "observer's Y_hat (Eq. 21)", default=0.0),
