@@ -14,17 +14,19 @@ and 0.1 mrad (:func:`marine_ftc.campaign.recheck.perturbed_scenario`, the copies
 compare --recheck``); survival as in a campaign (bounded, steady RMS position < 0.5 m).
 
 ``--set fault_aware.forgetting=0.99`` (repeatable; dotted key under the controller's section,
-JSON value) measures a variant, on top of today's defaults. The ninth session's defaults
+JSON value) measures a variant, on top of today's defaults. The tenth and eleventh sessions'
+defaults are ``--set fault_aware.fallback_aofc_lead_yaw=1`` (docs/pefc_fa.md, "The lateral
+lead"); the ninth session's
 (docs/pefc_fa.md, "The capability fallback's end level") are ``--set
-fault_aware.fallback_capability_end=0 --set fault_aware.latch_excitation_window=0``; the
+fault_aware.fallback_capability_end=0 --set fault_aware.latch_excitation_window=0`` on top; the
 eighth session's (docs/pefc_fa.md, "Reference preview") add ``--set reference_preview=0.0
 --set 'fault_aware.fallback_aofc.surface_gain=[2.0,2.0,20.0]'``; the defaults before the
 eighth session ("The escape") add ``--set fault_aware.fallback_capability=0 --set
 'fault_aware.fallback_law="pefc"' --set fault_aware.fallback_aofc_escape_rate=0``. Prints the
 held copies in all, per draw, and the draws never held. Tuning draws only: the held-out seeds
 (2, 3, 5, 7, 9, 13, 17, 19, 23, 29, 31, 37, 41, 43, 47, 53, 59, 61, 67, 71, 73, 79, 83, 89, 97, 101,
-103, 107, 109, 113) are not among them; the next held-out report needs a seed not yet run (docs/pefc_fa.md, "The
-capability fallback's end level").
+103, 107, 109, 113, 127, 131, 137, 139) are not among them; the next held-out report needs a seed
+not yet run (docs/pefc_fa.md, "The lateral lead").
 
 ``--set-path controller.kinematic.law=\"rotation\"`` sets a key outside the controller's section
 (by its full path; in the copies of ``--controller`` only).
