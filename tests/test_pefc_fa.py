@@ -682,17 +682,25 @@ def test_fallback_rotation_cos_keeps_eqs_5_6_away_from_the_singularity():
 def test_the_aofc_fallback_commands_what_aofc_commands():
     # fallback_law = "aofc" with a threshold no error stays below: the fallback runs from the
     # first sample, and pefc-fa commands AOFC's law -- AOFC's own run, to rounding (P^-1 then
-    # P, Eq. 15) -- updating every thruster at every sample
+    # P, Eq. 15) -- updating every thruster at every sample. The lateral lead (PEFC-FA's own
+    # softer yaw gain, tests/test_lateral_lead.py) is off here; on, it departs from AOFC's law
+    # only once the identified sideways thrust leads
     fa = "controller.pefc_fa.fault_aware."
     over = {"simulation.duration": 45.0, fa + "fallback_law": "aofc", fa + "fallback_position": 1e-9,
             fa + "fallback_hold": 100.0, fa + "fallback_aofc_escape_rate": 0.0,
-            fa + "fallback_aofc.surface_gain": [2.0, 2.0, 40.0]}
+            fa + "fallback_aofc.surface_gain": [2.0, 2.0, 40.0], fa + "fallback_aofc_lead_yaw": 1.0}
     a = simulate(_paper(**over), controller="pefc-fa", record_scenario=False).dataset
     b = simulate(_paper(**over), controller="aofc", record_scenario=False).dataset
     assert np.all(a["diag_allocation_status"].values == 3)
     assert np.all(a["diag_n_events"].values == 4)
     np.testing.assert_allclose(a["command_raw"].values, b["command_raw"].values, rtol=1e-6, atol=1e-6)
     np.testing.assert_allclose(a["e1"].values, b["e1"].values, rtol=0, atol=1e-9)
+    led = simulate(_paper(**{**over, fa + "fallback_aofc_lead_yaw": 0.25}), controller="pefc-fa",
+                   record_scenario=False).dataset
+    early = a["time"].values < 20.0
+    np.testing.assert_allclose(led["command_raw"].values[early], b["command_raw"].values[early],
+                               rtol=1e-6, atol=1e-6)
+    assert np.abs(led["command_raw"].values - b["command_raw"].values).max() > 1.0
     # its gains are fallback_aofc's, not [controller.aofc]'s
     c = simulate(_paper(**{**over, fa + "fallback_aofc.surface_gain": [4.0, 4.0, 4.0]}), controller="pefc-fa",
                  record_scenario=False).dataset
