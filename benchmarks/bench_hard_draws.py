@@ -64,7 +64,7 @@ HARD = (
 )
 
 #: the draws of docs/pefc_fa.md's table of the two families of loss (eleventh session): the
-#: losses pefc holds, the ones aofc holds, and four that today's defaults hold
+#: losses pefc holds, the ones aofc holds, and four that the eleventh session's defaults held
 FAMILIES = (
     (12, 237), (12, 386), (53, 283), (11, 260), (103, 256), (109, 185), (109, 329),
     (53, 366), (2024, 173),
