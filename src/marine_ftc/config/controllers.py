@@ -373,6 +373,17 @@ class FaultAwareConfig(BaseModel):
         default="same",
         description="the law of a fallback the capability started (same: fallback_law); the one the errors "
         "started keeps fallback_law")
+    fallback_infeasible: float = Field(
+        default=1.0, gt=0, le=1,
+        description="< 1: once the fault-aware allocation has found the demand out of reach of the identified "
+        "thrusters for fallback_infeasible_time in a row, the fallback starts at this share of "
+        "fallback_position / fallback_heading: the identified model says the vehicle cannot follow, so the "
+        "errors are not waited for (docs/pefc_fa.md, \"The infeasibility start\"). Not before the errors have "
+        "first settled below half the thresholds (the start transient) (1: off)")
+    fallback_infeasible_time: float = Field(
+        default=0.3, gt=0,
+        description="s, with fallback_infeasible: how long the demand must stay out of reach (infeasible "
+        "allocation samples in a row) before the lower thresholds apply")
     fallback_aofc_escape: float = Field(
         default=0.0, ge=0,
         description="> 0: a fallback running AOFC's law hands over to the pefc law (G^+, fallback_delta's gains) "

@@ -296,6 +296,8 @@ RULES: dict[type[BaseModel], dict[str, Rule]] = {
         "latch_excitation_window": ("s", "x s_t", lambda v, sc: v * sc.time),
         "fallback_capability_time": ("s", "x s_t", lambda v, sc: v * sc.time),
         "fallback_capability_law": _SAME,
+        "fallback_infeasible": _SAME,
+        "fallback_infeasible_time": ("s", "x s_t", lambda v, sc: v * sc.time),
         "fallback_aofc_escape": _SAME,
         "fallback_aofc_escape_rate": ("rad/s", "/ s_t", lambda v, sc: v / sc.time),
         "fallback_aofc_lead_yaw": _SAME,

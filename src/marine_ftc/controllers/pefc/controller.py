@@ -89,6 +89,8 @@ def _fault_aware_values(fa: FaultAwareConfig, ts: float) -> dict[str, object]:
         "fa_fb_capability": fa.fallback_capability,
         "fa_fb_capability_end": max(fa.fallback_capability_end, fa.fallback_capability),
         "fa_fb_capability_samples": float(round(fa.fallback_capability_time / ts)),
+        "fa_fb_infeasible": fa.fallback_infeasible,
+        "fa_fb_infeasible_samples": float(max(round(fa.fallback_infeasible_time / ts), 1)),
         "fa_fb_aofc": _flag(fa.fallback_law == "aofc"),
         "fa_fb_aofc_escape": fa.fallback_aofc_escape,
         "fa_fb_aofc_escape_rate": fa.fallback_aofc_escape_rate,

@@ -214,8 +214,11 @@ def fallback_supervisor(p, s, e, rate_error):
     a hysteresis). With ``fa_fb_aofc_escape`` or ``fa_fb_aofc_escape_rate`` > 0, ``fb_escaped`` is set
     (the kernel then runs the pefc law, not AOFC's, for the rest of the fallback) at the
     start of a fallback before the errors have first settled, and once the errors pass that
-    multiple of the thresholds or ``|rate_error|`` (r - r_d, rad/s) that rate. Returns True while
-    it runs."""
+    multiple of the thresholds or ``|rate_error|`` (r - r_d, rad/s) that rate. With
+    ``fa_fb_infeasible`` < 1, once the errors have settled, the errors start it at that share of the
+    thresholds while the fault-aware allocation has been infeasible (``sat_run``, kept by
+    :func:`fault_aware_allocation`) for ``fa_fb_infeasible_samples`` in a row: the identified model
+    says the demand is out of reach, so its errors are not waited for. Returns True while it runs."""
     n = int(value(p, HP.n))
     pos = value(p, P.fa_fallback_position)
     head = value(p, P.fa_fallback_heading)
@@ -224,7 +227,12 @@ def fallback_supervisor(p, s, e, rate_error):
     fb = view(s, S.fb_active)
     calm = view(s, S.fb_calm)
     quiet = ep < 0.5 * pos and eh < 0.5 * head  # both errors below half their thresholds
-    start = ep > pos or eh > head
+    settled = view(s, S.fb_settled)
+    infeasible = value(p, P.fa_fb_infeasible)
+    share = 1.0  # of the thresholds: lower while the identified thrusters cannot meet the demand
+    if infeasible < 1.0 and settled[0] > 0.0 and view(s, S.sat_run)[0] >= value(p, P.fa_fb_infeasible_samples):
+        share = infeasible
+    start = ep > share * pos or eh > share * head
     if flag(p, P.fa_fb_sustained):  # a sustained error starts it too, below the instant thresholds
         ef = view(s, S.fb_err_f)
         a = value(p, P.fa_fb_sustained_a)
@@ -236,8 +244,7 @@ def fallback_supervisor(p, s, e, rate_error):
     escape = value(p, P.fa_fb_aofc_escape)
     escape_rate = value(p, P.fa_fb_aofc_escape_rate)
     escaping = escape > 0.0 or escape_rate > 0.0
-    settled = view(s, S.fb_settled)
-    if (flag(p, P.fa_fb_after_settling) or capability > 0.0 or escaping) and quiet:
+    if (flag(p, P.fa_fb_after_settling) or capability > 0.0 or escaping or infeasible < 1.0) and quiet:
         settled[0] = 1.0
     if flag(p, P.fa_fb_after_settling):  # the start transient is not a fault
         start = start and settled[0] > 0.0
@@ -264,6 +271,8 @@ def fallback_supervisor(p, s, e, rate_error):
         if start or lasting:
             fb[0] = 1.0
             calm[0] = 0.0
+            if infeasible < 1.0:  # the allocation does not run in the fallback: its count restarts after
+                view(s, S.sat_run)[0] = 0.0
             view(s, S.fb_cause)[0] = 0.0 if start else 1.0
             # with an escape, a fallback of the start transient runs the pefc law from its start
             view(s, S.fb_escaped)[0] = 1.0 if escaping and settled[0] == 0.0 else 0.0

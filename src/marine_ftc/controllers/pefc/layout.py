@@ -68,6 +68,10 @@ PEFC_PARAMS, PEFC_STATE, PEFC_DIAG = controller_layouts(
         Field("fa_fb_capability_end", 1, "identified effectiveness three thrusters must regain before a fallback "
               "ends (the larger of the key and fa_fb_capability)"),
         Field("fa_fb_capability_samples", 1, "samples the capability must stay short to start the fallback"),
+        Field("fa_fb_infeasible", 1, "share of the thresholds that starts the fallback while the allocation "
+              "is infeasible (1: off)"),
+        Field("fa_fb_infeasible_samples", 1, "infeasible allocation samples in a row before fa_fb_infeasible "
+              "applies"),
         Field("fa_fb_capability_aofc", 1, "1: AOFC's law in a fallback the capability started"),
         Field("fa_fb_aofc", 1, "1: AOFC's law while the fallback runs (fallback_law = aofc)"),
         Field("fa_fb_aofc_escape", 1, "x the fallback thresholds at which an AOFC fallback turns to the pefc "
