@@ -58,8 +58,9 @@ def test_the_thresholds_fall_to_the_share_only_after_the_time_and_the_settling()
         assert not _starts(p, s, e, settled=0.0, infeasible_samples=1000.0)  # the start transient
     assert not _starts(p, s, [0.45, 0.0, 0.09], infeasible_samples=1000.0)  # below half: no start
     assert _starts(p, s, [1.1, 0.0, 0.0], infeasible_samples=0.0)  # the full thresholds still apply
-    p_off, s_off = _packed()
-    assert p_off[_start(p_off, P.fa_fb_infeasible)] == 1.0  # off by default
+    assert _packed()[0][_start(p, P.fa_fb_infeasible)] == 0.5  # on in pefc-fa by default
+    p_off, s_off = _packed(fallback_infeasible=1.0)
+    assert p_off[_start(p_off, P.fa_fb_infeasible)] == 1.0  # the switch off
     assert not _starts(p_off, s_off, [0.6, 0.0, 0.12], infeasible_samples=1000.0)
 
 

@@ -136,13 +136,14 @@ def previous_defaults(d: dict) -> dict:
     """Set a scenario dict's pefc-fa back to the defaults before the heading-step change
     (yaw delta halved: 8000 -> 4000 on the paper, scaled alike on the BlueROV2; saturation by
     priority; the fallback of :func:`pefc_fallback`; no reference preview, ninth session; every
-    commanded sample counting toward the latch, tenth): the
+    commanded sample counting toward the latch, tenth; no infeasibility start, thirteenth): the
     tests that pin a measurement of those defaults (docs/pefc_fa.md) use it."""
     fa = d["controller"]["pefc_fa"]
     fa["delta"] = [fa["delta"][0], fa["delta"][1], fa["delta"][2] / 2.0]
     fa["fault_aware"]["saturation"] = "priority"
     fa["reference_preview"] = 0.0
     fa["fault_aware"]["latch_excitation_window"] = 0.0
+    fa["fault_aware"]["fallback_infeasible"] = 1.0
     return pefc_fallback(d)
 
 

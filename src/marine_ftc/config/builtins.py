@@ -80,6 +80,10 @@ BLUEROV2_PEFC_FA_FILTER = 0.5
 #: escape"): with the eighth session's defaults AOFC's law (the paper's default, then at 20 1/s
 #: in yaw) held 58 of the 100 bluerov2-faults draws, G^+ 68 (67 with the ninth session's preview)
 BLUEROV2_PEFC_FA_FALLBACK_LAW = "pefc"
+#: ... and its infeasibility start (docs/pefc_fa.md, "The infeasibility start"), off: it was
+#: measured with AOFC's law in the fallback, which takes the vehicle over before it is far off;
+#: with the G^+ law on the paper's lagging thrusters it can lose a vehicle the errors' start holds
+BLUEROV2_PEFC_FA_INFEASIBLE = 1.0
 
 #: the corners of the paper's trapezoidal search (Eqs. 58-60: x_d = t, y_d between 10 and 0 m,
 #: slopes of 1/1.5) and the radius of its arcs, m
@@ -109,11 +113,12 @@ def _bluerov2(name: str, description: str, **over) -> Scenario:
     # the two PEFC-FA settings not taken from the rule: its compensation filter (docs/pefc_fa.md,
     # "Under realistic conditions": at the scaled 0.05 s its fallback never ends on this vehicle)
     # and its fallback's law (G^+: the T200s lag, and AOFC's law holds fewer of the lagging
-    # vehicle's random faults; "The escape")
+    # vehicle's random faults; "The escape"), with the infeasibility start off
     fa = sc.controller.pefc_fa
     fa = fa.model_copy(update=dict(
         observer=fa.observer.model_copy(update=dict(filter_time_constant=BLUEROV2_PEFC_FA_FILTER)),
-        fault_aware=fa.fault_aware.model_copy(update=dict(fallback_law=BLUEROV2_PEFC_FA_FALLBACK_LAW))))
+        fault_aware=fa.fault_aware.model_copy(update=dict(fallback_law=BLUEROV2_PEFC_FA_FALLBACK_LAW,
+                                                          fallback_infeasible=BLUEROV2_PEFC_FA_INFEASIBLE))))
     ctrl = sc.controller.model_copy(update=dict(pefc_fa=fa))
     return sc.model_copy(update=dict(name=name, description=description, simulation=sim,
                                      controller=ctrl))

@@ -533,9 +533,12 @@ def pefc_fa_defaults() -> PEFCConfig:
     infeasible demand met in its own direction, and a fallback that also starts on the identified
     capability (0.2) and runs AOFC's law on AOFC's gains, handed over to the pefc law when
     the yaw rate rings (1 rad/s) or in the start transient (docs/pefc_fa.md, "The escape"), and
-    ends only once three thrusters are back at 0.4; a 1.2 s preview of the reference
-    (docs/pefc_fa.md, "Reference preview"); and a latch that counts only samples within 2 s of a
-    thruster's own command change (docs/pefc_fa.md, "The capability fallback's end level")."""
+    ends only once three thrusters are back at 0.4, its AOFC law's yaw softer while the lateral
+    thrust leads (docs/pefc_fa.md, "The lateral lead"), and starting at half its error thresholds
+    once the allocation has been out of reach for 0.3 s ("The infeasibility start"); a 1.2 s
+    preview of the reference (docs/pefc_fa.md, "Reference preview"); and a latch that counts only
+    samples within 2 s of a thruster's own command change (docs/pefc_fa.md, "The capability
+    fallback's end level")."""
     return PEFCConfig(
         delta=(3000.0, 2500.0, 8000.0),
         reference_preview=1.2,
@@ -547,7 +550,8 @@ def pefc_fa_defaults() -> PEFCConfig:
                                      fallback=True, saturation="direction",
                                      fallback_capability=0.2, fallback_law="aofc",
                                      fallback_aofc_escape_rate=1.0, fallback_capability_end=0.4,
-                                     latch_excitation_window=2.0, fallback_aofc_lead_yaw=0.25))
+                                     latch_excitation_window=2.0, fallback_aofc_lead_yaw=0.25,
+                                     fallback_infeasible=0.5))
 
 
 # ----------------------------------------------------------------------------- the section
