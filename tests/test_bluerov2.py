@@ -14,6 +14,7 @@ from marine_ftc.config.builtins import (
     BLUEROV2_CURRENT,
     BLUEROV2_PEFC_FA_FALLBACK_LAW,
     BLUEROV2_PEFC_FA_FILTER,
+    BLUEROV2_PEFC_FA_INFEASIBLE,
     BLUEROV2_SPEED_SCALE,
     BLUEROV2_TIME_SCALE,
     _paper,
@@ -71,17 +72,21 @@ def test_builtin_gains_are_the_scaling_rules(name):
     sc = builtin_scenario(name)
     expected = scale_controller(_paper().controller, PAPER, BLUEROV2, BLUEROV2_TIME_SCALE,
                                 BLUEROV2_SPEED_SCALE)
-    # every gain is the rule's but PEFC-FA's compensation filter and fallback law, set for the
-    # vehicle
+    # every gain is the rule's but PEFC-FA's compensation filter, fallback law and infeasibility
+    # start, set for the vehicle
     assert sc.controller.pefc_fa.observer.filter_time_constant == BLUEROV2_PEFC_FA_FILTER
     assert expected.pefc_fa.observer.filter_time_constant == pytest.approx(0.05)
     assert sc.controller.pefc_fa.fault_aware.fallback_law == BLUEROV2_PEFC_FA_FALLBACK_LAW == "pefc"
     assert expected.pefc_fa.fault_aware.fallback_law == "aofc"
+    assert sc.controller.pefc_fa.fault_aware.fallback_infeasible == BLUEROV2_PEFC_FA_INFEASIBLE == 1.0
+    assert expected.pefc_fa.fault_aware.fallback_infeasible == 0.5
     fa = sc.controller.pefc_fa
     ruled = fa.model_copy(update=dict(
         observer=fa.observer.model_copy(update=dict(
             filter_time_constant=expected.pefc_fa.observer.filter_time_constant)),
-        fault_aware=fa.fault_aware.model_copy(update=dict(fallback_law=expected.pefc_fa.fault_aware.fallback_law))))
+        fault_aware=fa.fault_aware.model_copy(update=dict(
+            fallback_law=expected.pefc_fa.fault_aware.fallback_law,
+            fallback_infeasible=expected.pefc_fa.fault_aware.fallback_infeasible))))
     assert sc.controller.model_copy(update=dict(pefc_fa=ruled)) == expected
     assert sc.vehicle.m11 == BLUEROV2.vehicle.m11 and sc.thrusters == BLUEROV2.thrusters
     for c in CONTROLLERS:
