@@ -171,3 +171,24 @@ class PythonLoop:
 
     def step(self, t, state, reference):
         return self.inner.step(t, state, reference)
+
+
+def packed_pefc_fa(**fault_aware):
+    """The packed parameters and initial state of pefc-fa on ``paper`` (``fault_aware`` keys
+    set), copies a test may edit."""
+    from marine_ftc.campaign import set_path
+    from marine_ftc.controllers.registry import build_controller
+    from marine_ftc.scenario import builtin_scenario
+    from marine_ftc.sim.inputs import control_context
+
+    d = builtin_scenario("paper").model_dump(mode="json")
+    for k, v in fault_aware.items():
+        set_path(d, f"controller.pefc_fa.fault_aware.{k}", v)
+    sc = validate_scenario(d)
+    c = build_controller("pefc-fa", sc.controller, control_context(sc))
+    return c.params.copy(), c.state.copy()
+
+
+def field_start(a, k: int) -> int:
+    """Offset of field ``k`` in a packed array (its header holds the offsets)."""
+    return int(a[1 + k])

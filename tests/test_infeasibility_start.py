@@ -7,7 +7,7 @@ import tomllib
 import numpy as np
 import pytest
 import tomlkit
-from support import assert_check_and_run_refuse
+from support import assert_check_and_run_refuse, field_start, packed_pefc_fa
 
 from marine_ftc.campaign import EXAMPLES, set_path
 from marine_ftc.campaign.load import validate_campaign
@@ -15,41 +15,24 @@ from marine_ftc.campaign.plan import CampaignPlan
 from marine_ftc.config.toml_io import to_toml
 from marine_ftc.controllers.pefc.fault_aware_stages import fallback_supervisor
 from marine_ftc.controllers.pefc.layout import PEFC_PARAMS, PEFC_STATE
-from marine_ftc.controllers.registry import build_controller
 from marine_ftc.scenario import builtin_scenario, validate_scenario
-from marine_ftc.sim.inputs import control_context
 from marine_ftc.simulate import simulate
 
 P = PEFC_PARAMS.Index
 S = PEFC_STATE.Index
 
 
-def _packed(**fa):
-    """The packed parameters and initial state of pefc-fa on paper (``fault_aware`` keys)."""
-    d = builtin_scenario("paper").model_dump(mode="json")
-    for k, v in fa.items():
-        set_path(d, f"controller.pefc_fa.fault_aware.{k}", v)
-    sc = validate_scenario(d)
-    c = build_controller("pefc-fa", sc.controller, control_context(sc))
-    return c.params.copy(), c.state.copy()
-
-
-def _start(a, k):
-    """Offset of field ``k`` in a packed array (its header holds the offsets)."""
-    return int(a[1 + k])
-
-
 def _starts(p, s, e, settled=1.0, infeasible_samples=0.0):
     """Whether one supervisor sample with errors ``e`` (e1, e2, e3) starts the fallback."""
     s = s.copy()
-    s[_start(s, S.fb_settled)] = settled
-    s[_start(s, S.sat_run)] = infeasible_samples
+    s[field_start(s, S.fb_settled)] = settled
+    s[field_start(s, S.sat_run)] = infeasible_samples
     return bool(fallback_supervisor(p, s, np.asarray(e, dtype=float), 0.0))
 
 
 def test_the_thresholds_fall_to_the_share_only_after_the_time_and_the_settling():
-    p, s = _packed(fallback_infeasible=0.5, fallback_infeasible_time=0.3)
-    assert p[_start(p, P.fa_fb_infeasible_samples)] == 30.0  # 0.3 s at paper's 0.01 s sample
+    p, s = packed_pefc_fa(fallback_infeasible=0.5, fallback_infeasible_time=0.3)
+    assert p[field_start(p, P.fa_fb_infeasible_samples)] == 30.0  # 0.3 s at paper's 0.01 s sample
     # 0.6 m and 0.12 rad: above half the thresholds (1 m, 0.2 rad), below the thresholds
     for e in ([0.6, 0.0, 0.0], [0.0, 0.0, 0.12]):
         assert not _starts(p, s, e, infeasible_samples=0.0)  # a feasible allocation: the full thresholds
@@ -58,18 +41,18 @@ def test_the_thresholds_fall_to_the_share_only_after_the_time_and_the_settling()
         assert not _starts(p, s, e, settled=0.0, infeasible_samples=1000.0)  # the start transient
     assert not _starts(p, s, [0.45, 0.0, 0.09], infeasible_samples=1000.0)  # below half: no start
     assert _starts(p, s, [1.1, 0.0, 0.0], infeasible_samples=0.0)  # the full thresholds still apply
-    assert _packed()[0][_start(p, P.fa_fb_infeasible)] == 0.5  # on in pefc-fa by default
-    p_off, s_off = _packed(fallback_infeasible=1.0)
-    assert p_off[_start(p_off, P.fa_fb_infeasible)] == 1.0  # the switch off
+    assert packed_pefc_fa()[0][field_start(p, P.fa_fb_infeasible)] == 0.5  # on in pefc-fa by default
+    p_off, s_off = packed_pefc_fa(fallback_infeasible=1.0)
+    assert p_off[field_start(p_off, P.fa_fb_infeasible)] == 1.0  # the switch off
     assert not _starts(p_off, s_off, [0.6, 0.0, 0.12], infeasible_samples=1000.0)
 
 
 def test_a_start_restarts_the_count_of_infeasible_samples():
-    p, s = _packed(fallback_infeasible=0.5)
-    s[_start(s, S.fb_settled)] = 1.0
-    s[_start(s, S.sat_run)] = 100.0
+    p, s = packed_pefc_fa(fallback_infeasible=0.5)
+    s[field_start(s, S.fb_settled)] = 1.0
+    s[field_start(s, S.sat_run)] = 100.0
     assert fallback_supervisor(p, s, np.array([0.6, 0.0, 0.0]), 0.0)
-    assert s[_start(s, S.sat_run)] == 0.0
+    assert s[field_start(s, S.sat_run)] == 0.0
 
 
 def _draw_2024_173(duration: float = 120.0, **fa):

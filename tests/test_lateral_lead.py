@@ -4,17 +4,15 @@ thrusters ahead of the centre are left (docs/pefc_fa.md, "The lateral lead")."""
 import numpy as np
 import pytest
 import tomlkit
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
-from support import assert_check_and_run_refuse
+from support import assert_check_and_run_refuse, field_start, packed_pefc_fa
 
 from marine_ftc.campaign import set_path
 from marine_ftc.config.toml_io import to_toml
 from marine_ftc.controllers.pefc.fault_aware_stages import lateral_lead, lead_yaw_scale
 from marine_ftc.controllers.pefc.layout import PEFC_PARAMS, PEFC_STATE
-from marine_ftc.controllers.registry import build_controller
 from marine_ftc.scenario import builtin_scenario, validate_scenario
-from marine_ftc.sim.inputs import control_context
 from marine_ftc.simulate import simulate
 from marine_ftc.thrusters import PAPER_G
 
@@ -22,25 +20,10 @@ P = PEFC_PARAMS.Index
 S = PEFC_STATE.Index
 
 
-def _packed(**fa):
-    """The packed parameters and initial state of pefc-fa on paper (``fault_aware`` keys)."""
-    d = builtin_scenario("paper").model_dump(mode="json")
-    for k, v in fa.items():
-        set_path(d, f"controller.pefc_fa.fault_aware.{k}", v)
-    sc = validate_scenario(d)
-    c = build_controller("pefc-fa", sc.controller, control_context(sc))
-    return c.params.copy(), c.state.copy()
-
-
-def _start(a, k):
-    """Offset of field ``k`` in a packed array (its header holds the offsets)."""
-    return int(a[1 + k])
-
-
 def _with(s, zeta, latched=(0.0, 0.0, 0.0, 0.0)):
     s = s.copy()
-    s[_start(s, S.rls_theta):_start(s, S.rls_theta) + 4] = zeta
-    s[_start(s, S.latched):_start(s, S.latched) + 4] = latched
+    s[field_start(s, S.rls_theta):field_start(s, S.rls_theta) + 4] = zeta
+    s[field_start(s, S.latched):field_start(s, S.latched) + 4] = latched
     return s
 
 
@@ -52,8 +35,8 @@ def _reference_lead(zeta, latched, u):
 
 
 def test_paper_gs_front_thrusters_lead_and_its_rear_ones_trail():
-    p, s = _packed()
-    assert p[_start(p, P.fa_aofc_lead_yaw)] == 0.25  # on in pefc-fa by default
+    p, s = packed_pefc_fa()
+    assert p[field_start(p, P.fa_aofc_lead_yaw)] == 0.25  # on in pefc-fa by default
     lead = lambda zeta, u=1.0, latched=(0.0,) * 4: lateral_lead(p, _with(s, zeta, latched), u)  # noqa: E731
     assert lead([1.0, 1.0, 1.0, 1.0]) == pytest.approx(0.0, abs=1e-12)  # healthy: balanced
     assert lead([1.0, 1.0, 0.0, 0.0]) == pytest.approx(1.0)  # T1, T2 (the front) only
@@ -72,13 +55,16 @@ def test_paper_gs_front_thrusters_lead_and_its_rear_ones_trail():
        st.lists(st.sampled_from([0.0, 1.0]), min_size=4, max_size=4),
        st.floats(0.2, 2.0), st.booleans())
 def test_the_lead_is_its_definition_and_a_mirror_of_the_thrusters_negates_it(zeta, latched, u, astern):
-    p, s = _packed()
+    p, s = packed_pefc_fa()
     zeta = np.array(zeta)
     latched = np.array(latched)
     u = -u if astern else u
-    if (np.clip(zeta, 0, 1) * (latched == 0)).sum() <= 1e-3:
+    identified = (np.clip(zeta, 0, 1) * (latched == 0)).sum()
+    if identified == 0.0:
         assert lateral_lead(p, _with(s, zeta, latched), u) == 0.0  # no lateral thrust identified
         return
+    # a few subnormal weights (e.g. 2e-308) still give a lead, but not the identity to 1e-12
+    assume(identified > 1e-3)
     lead = lateral_lead(p, _with(s, zeta, latched), u)
     assert lead == pytest.approx(_reference_lead(zeta, latched, u), abs=1e-12)
     assert -1.0 - 1e-12 <= lead <= 1.0 + 1e-12
@@ -88,7 +74,7 @@ def test_the_lead_is_its_definition_and_a_mirror_of_the_thrusters_negates_it(zet
 
 
 def test_the_yaw_factor_falls_to_the_share_with_the_lead_and_comes_back_with_the_heading_error():
-    p, s = _packed()
+    p, s = packed_pefc_fa()
     front = _with(s, [1.0, 1.0, 0.0, 0.0])
     rear = _with(s, [0.0, 0.0, 1.0, 1.0])
     assert lead_yaw_scale(p, front, 1.0, 0.0) == pytest.approx(0.25)  # lead 1 >= 0.6: the share
@@ -101,7 +87,7 @@ def test_the_yaw_factor_falls_to_the_share_with_the_lead_and_comes_back_with_the
     assert lead_yaw_scale(p, front, 1.0, 0.2) == pytest.approx(0.25)
     assert lead_yaw_scale(p, front, 1.0, -0.3) == pytest.approx(0.25 + 0.75 * 0.5)
     assert lead_yaw_scale(p, front, 1.0, 0.4) == 1.0
-    p_off, s_off = _packed(fallback_aofc_lead_yaw=1.0)
+    p_off, s_off = packed_pefc_fa(fallback_aofc_lead_yaw=1.0)
     assert lead_yaw_scale(p_off, _with(s_off, [1.0, 1.0, 0.0, 0.0]), 1.0, 0.0) == 1.0
 
 
