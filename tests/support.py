@@ -192,3 +192,18 @@ def packed_pefc_fa(**fault_aware):
 def field_start(a, k: int) -> int:
     """Offset of field ``k`` in a packed array (its header holds the offsets)."""
     return int(a[1 + k])
+
+
+def assert_fault_aware_key_refused(tmp_path, key: str, bad) -> None:
+    """A short ``calm`` run of pefc-fa with ``[controller.pefc_fa.fault_aware] key = bad`` is
+    refused by ``check`` and ``run`` alike, naming the key."""
+    import tomlkit
+
+    from marine_ftc.config.toml_io import to_toml
+    from marine_ftc.scenario import builtin_scenario
+
+    d = tomlkit.parse(to_toml(builtin_scenario("calm"))).unwrap()
+    d["simulation"].update(duration=2.0, transient=0.0)
+    d["controller"]["name"] = "pefc-fa"
+    d["controller"]["pefc_fa"]["fault_aware"][key] = bad
+    assert_check_and_run_refuse(tmp_path, d, f"controller.pefc_fa.fault_aware.{key}")

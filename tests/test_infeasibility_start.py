@@ -6,13 +6,11 @@ import tomllib
 
 import numpy as np
 import pytest
-import tomlkit
-from support import assert_check_and_run_refuse, field_start, packed_pefc_fa
+from support import assert_fault_aware_key_refused, field_start, packed_pefc_fa
 
 from marine_ftc.campaign import EXAMPLES, set_path
 from marine_ftc.campaign.load import validate_campaign
 from marine_ftc.campaign.plan import CampaignPlan
-from marine_ftc.config.toml_io import to_toml
 from marine_ftc.controllers.pefc.fault_aware_stages import fallback_supervisor
 from marine_ftc.controllers.pefc.layout import PEFC_PARAMS, PEFC_STATE
 from marine_ftc.scenario import builtin_scenario, validate_scenario
@@ -103,8 +101,4 @@ def test_paper_is_bit_for_bit_the_run_without_it():
 @pytest.mark.parametrize(("key", "bad"), [("fallback_infeasible", 0.0), ("fallback_infeasible", 1.5),
                                           ("fallback_infeasible_time", 0.0), ("fallback_infeasible_time", -1.0)])
 def test_bad_infeasibility_keys_are_refused_by_check_and_run_alike(tmp_path, key, bad):
-    d = tomlkit.parse(to_toml(builtin_scenario("calm"))).unwrap()
-    d["simulation"].update(duration=2.0, transient=0.0)
-    d["controller"]["name"] = "pefc-fa"
-    d["controller"]["pefc_fa"]["fault_aware"][key] = bad
-    assert_check_and_run_refuse(tmp_path, d, f"controller.pefc_fa.fault_aware.{key}")
+    assert_fault_aware_key_refused(tmp_path, key, bad)

@@ -3,13 +3,11 @@ thrusters ahead of the centre are left (docs/pefc_fa.md, "The lateral lead")."""
 
 import numpy as np
 import pytest
-import tomlkit
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
-from support import assert_check_and_run_refuse, field_start, packed_pefc_fa
+from support import assert_fault_aware_key_refused, field_start, packed_pefc_fa
 
 from marine_ftc.campaign import set_path
-from marine_ftc.config.toml_io import to_toml
 from marine_ftc.controllers.pefc.fault_aware_stages import lateral_lead, lead_yaw_scale
 from marine_ftc.controllers.pefc.layout import PEFC_PARAMS, PEFC_STATE
 from marine_ftc.scenario import builtin_scenario, validate_scenario
@@ -132,8 +130,4 @@ def test_with_only_the_rear_thrusters_left_the_heading_loop_stays_stiff_bit_for_
                                           ("fallback_aofc_lead", [0.6, 0.35]), ("fallback_aofc_lead", [0.2, 1.5]),
                                           ("fallback_aofc_lead_heading", 0.0), ("fallback_aofc_lead_speed", -0.1)])
 def test_bad_lead_keys_are_refused_by_check_and_run_alike(tmp_path, key, bad):
-    d = tomlkit.parse(to_toml(builtin_scenario("calm"))).unwrap()
-    d["simulation"].update(duration=2.0, transient=0.0)
-    d["controller"]["name"] = "pefc-fa"
-    d["controller"]["pefc_fa"]["fault_aware"][key] = bad
-    assert_check_and_run_refuse(tmp_path, d, f"controller.pefc_fa.fault_aware.{key}")
+    assert_fault_aware_key_refused(tmp_path, key, bad)
