@@ -244,7 +244,7 @@ def fallback_supervisor(p, s, e, rate_error):
     escape = value(p, P.fa_fb_aofc_escape)
     escape_rate = value(p, P.fa_fb_aofc_escape_rate)
     escaping = escape > 0.0 or escape_rate > 0.0
-    if (flag(p, P.fa_fb_after_settling) or capability > 0.0 or escaping or infeasible < 1.0) and quiet:
+    if quiet:  # kept always; each of its readers below (and the infeasibility start) is gated by its own switch
         settled[0] = 1.0
     if flag(p, P.fa_fb_after_settling):  # the start transient is not a fault
         start = start and settled[0] > 0.0
