@@ -642,10 +642,12 @@ _GAINS = [9000.0, 7000.0, 20000.0]
     ({"fallback_rotation": True}, {"controller.kinematic.law": "rotation"}),
 ])
 def test_a_fallback_key_acts_exactly_while_the_fallback_runs(key, same):
-    # a threshold no error stays below: the fallback runs from the first sample to the end, so
-    # the key must give bit for bit the run with its equivalent set for the whole run
+    # a threshold no error stays below: the fallback (on the pefc law, which the keys are of) runs
+    # from the first sample to the end, so the key must give bit for bit the run with its
+    # equivalent set for the whole run
     fa = "controller.pefc_fa.fault_aware."
-    always = {"simulation.duration": 45.0, fa + "fallback_position": 1e-9, fa + "fallback_hold": 100.0}
+    always = {"simulation.duration": 45.0, fa + "fallback_position": 1e-9, fa + "fallback_hold": 100.0,
+              fa + "fallback_law": "pefc"}
     with_key = {fa + k: v for k, v in key.items()}
 
     def run(**over):
@@ -839,14 +841,14 @@ def test_the_capability_fallbacks_own_law_runs_only_when_the_capability_started_
     assert on.sum() > 500
     assert np.all(ds["diag_n_events"].values[on] == 4)
     # a fallback the errors start (a threshold no error stays below: from the first sample)
-    # keeps fallback_law: bit for bit the run without the capability keys
+    # keeps fallback_law: bit for bit the run without the capability's own law
     always = {"simulation.duration": 45.0, fa + "fallback_position": 1e-9, fa + "fallback_hold": 100.0}
 
     def cmd(**over):
         ds = simulate(_paper(**always, **over), controller="pefc-fa", record_scenario=False).dataset
         return ds["command_raw"].values
 
-    np.testing.assert_array_equal(cmd(**hybrid), cmd())
+    np.testing.assert_array_equal(cmd(**hybrid), cmd(**{fa + "fallback_law": "pefc"}))
 
 
 def test_the_capability_fallback_leaves_paper_alone():
@@ -989,8 +991,9 @@ def test_the_aofc_fallback_hands_over_to_the_pefc_law_at_the_first_sample_past_t
 
 def test_with_an_escape_a_fallback_of_the_start_transient_runs_the_pefc_law():
     # a 0.5 m threshold starts the fallback in paper's start transient (above): with an escape
-    # it runs the pefc law there, bit for bit the fallback_law = "pefc" run, while without one
-    # it runs AOFC's law (the 45 s have no later fallback)
+    # and fallback_aofc_escape_transient it runs the pefc law there, bit for bit the
+    # fallback_law = "pefc" run, while without one it runs AOFC's law (the 45 s have no later
+    # fallback)
     def cmd(**keys):
         sc = _paper(**{"simulation.duration": 45.0},
                     **_fa(**{"fallback_position": 0.5, "fallback_aofc_escape_rate": 0.0, **keys}))
@@ -999,9 +1002,14 @@ def test_with_an_escape_a_fallback_of_the_start_transient_runs_the_pefc_law():
         return ds["command_raw"].values
 
     pefc = cmd(fallback_law="pefc")
-    assert not np.array_equal(cmd(fallback_law="aofc"), pefc)
-    np.testing.assert_array_equal(cmd(fallback_law="aofc", fallback_aofc_escape_rate=1e3), pefc)
-    np.testing.assert_array_equal(cmd(fallback_law="aofc", fallback_aofc_escape=1e3), pefc)
+    aofc = cmd(fallback_law="aofc")
+    assert not np.array_equal(aofc, pefc)
+    for escape in ({"fallback_aofc_escape_rate": 1e3}, {"fallback_aofc_escape": 1e3}):
+        np.testing.assert_array_equal(cmd(fallback_law="aofc", fallback_aofc_escape_transient=True, **escape), pefc)
+        # off (pefc-fa's default since the fourteenth session): AOFC's law, as with no escape,
+        # since neither escape is reached
+        np.testing.assert_array_equal(cmd(fallback_law="aofc", fallback_aofc_escape_transient=False, **escape),
+                                      aofc)
 
 
 @pytest.mark.parametrize("escape", [{"fallback_aofc_escape": 2.0}, {"fallback_aofc_escape_rate": 1.0}])

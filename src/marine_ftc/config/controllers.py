@@ -389,12 +389,19 @@ class FaultAwareConfig(BaseModel):
         description="> 0: a fallback running AOFC's law hands over to the pefc law (G^+, fallback_delta's gains) "
         "for the rest of that fallback once the position or heading error exceeds this x its fallback "
         "threshold: AOFC's law is not holding the vehicle (e.g. thrusters slower than its yaw loop) "
-        "(0: never; must be >= 1). With it (or fallback_aofc_escape_rate) a fallback that starts before the "
-        "errors have first settled below half the thresholds (the start transient) runs the pefc law from its start")
+        "(0: never; must be >= 1). With it (or fallback_aofc_escape_rate) and fallback_aofc_escape_transient, a "
+        "fallback that starts before the errors have first settled below half the thresholds (the start "
+        "transient) runs the pefc law from its start")
     fallback_aofc_escape_rate: float = Field(
         default=0.0, ge=0,
         description="rad/s, > 0: a fallback running AOFC's law also hands over to the pefc law once the yaw-rate "
         "error |r - r_d| exceeds this: AOFC's yaw loop ringing against slower thrusters (0: never)")
+    fallback_aofc_escape_transient: bool = Field(
+        default=True,
+        description="with an escape (fallback_aofc_escape or fallback_aofc_escape_rate > 0): a fallback that "
+        "starts in the start transient (before the errors have first settled below half the thresholds) "
+        "runs the pefc law from its start; false: AOFC's law, as after settling, until an escape fires "
+        "(docs/pefc_fa.md, \"The start transient's law\")")
     fallback_aofc_lead_yaw: float = Field(
         default=1.0, gt=0, le=1,
         description="< 1: while the identified lateral thrust acts ahead of the centre in the direction of "

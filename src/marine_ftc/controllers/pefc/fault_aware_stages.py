@@ -213,7 +213,8 @@ def fallback_supervisor(p, s, e, rate_error):
     samples then count only while three keep ``fa_fb_capability_end`` (>= ``fa_fb_capability``:
     a hysteresis). With ``fa_fb_aofc_escape`` or ``fa_fb_aofc_escape_rate`` > 0, ``fb_escaped`` is set
     (the kernel then runs the pefc law, not AOFC's, for the rest of the fallback) at the
-    start of a fallback before the errors have first settled, and once the errors pass that
+    start of a fallback before the errors have first settled (with ``fa_fb_aofc_escape_transient``),
+    and once the errors pass that
     multiple of the thresholds or ``|rate_error|`` (r - r_d, rad/s) that rate. With
     ``fa_fb_infeasible`` < 1, once the errors have settled, the errors start it at that share of the
     thresholds while the fault-aware allocation has been infeasible (``sat_run``, kept by
@@ -274,8 +275,10 @@ def fallback_supervisor(p, s, e, rate_error):
             if infeasible < 1.0:  # the allocation does not run in the fallback: its count restarts after
                 view(s, S.sat_run)[0] = 0.0
             view(s, S.fb_cause)[0] = 0.0 if start else 1.0
-            # with an escape, a fallback of the start transient runs the pefc law from its start
-            view(s, S.fb_escaped)[0] = 1.0 if escaping and settled[0] == 0.0 else 0.0
+            # with an escape (and fa_fb_aofc_escape_transient), a fallback of the start transient
+            # runs the pefc law from its start
+            transient = escaping and settled[0] == 0.0 and flag(p, P.fa_fb_aofc_escape_transient)
+            view(s, S.fb_escaped)[0] = 1.0 if transient else 0.0
         if start:  # the model is wrong: restart it from healthy (a capability start keeps it: it is the evidence)
             m_id = n + 3
             rls_theta = view(s, S.rls_theta)
