@@ -102,6 +102,9 @@ ABLATION = (
     ("lateral lead off (yaw share 1: before the twelfth session)", {"fault_aware.fallback_aofc_lead_yaw": 1.0}),
     # the infeasibility start (docs/pefc_fa.md, "The infeasibility start", thirteenth session)
     ("infeasibility start off (share 1: before the thirteenth session)", {"fault_aware.fallback_infeasible": 1.0}),
+    # the start transient's law (docs/pefc_fa.md, "The start transient's law", fourteenth session)
+    ("start-transient fallback on the pefc law (before the fourteenth session)",
+     {"fault_aware.fallback_aofc_escape_transient": True}),
     # on the fallback before the eighth session: the AOFC fallback (docs/pefc_fa.md, "The AOFC
     # fallback", sixth session) and the capability fallback ("The capability fallback", seventh)
     ("previous fallback + AOFC's law", {**_PREVIOUS_FALLBACK, "fault_aware.fallback_law": "aofc"}),
