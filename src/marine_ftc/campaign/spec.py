@@ -467,9 +467,9 @@ _LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.{k}" for c in ("pefc
 # the infeasibility start of the fallback (docs/pefc_fa.md, "The infeasibility start")
 _LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.{k}" for c in ("pefc", "pefc_fa")
                                for k in ("fallback_infeasible", "fallback_infeasible_time"))
-# the start transient's law (docs/pefc_fa.md, "The start transient's law")
-_LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.fallback_aofc_escape_transient"
-                               for c in ("pefc", "pefc_fa"))
+# the start transient's law and the AOFC fallback's reference (docs/pefc_fa.md, fourteenth session)
+_LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.{k}" for c in ("pefc", "pefc_fa")
+                               for k in ("fallback_aofc_escape_transient", "fallback_aofc_without_preview"))
 # the reference preview (docs/pefc_fa.md, "Reference preview", ninth session)
 _LATER_SCENARIO_PATHS += tuple(f"controller.{c}.reference_preview"
                                for c in ("pefc", "pefc_fa", "aofc", "baseline"))

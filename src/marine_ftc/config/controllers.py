@@ -402,6 +402,11 @@ class FaultAwareConfig(BaseModel):
         "starts in the start transient (before the errors have first settled below half the thresholds) "
         "runs the pefc law from its start; false: AOFC's law, as after settling, until an escape fires "
         "(docs/pefc_fa.md, \"The start transient's law\")")
+    fallback_aofc_without_preview: bool = Field(
+        default=False,
+        description="true: the fallback's AOFC law tracks the reference itself, as AOFC does, not the "
+        "controller's reference_preview (the rest of the controller, the fallback's start and end included, "
+        "keeps the preview; no effect without one) (docs/pefc_fa.md, \"The AOFC fallback's reference\")")
     fallback_aofc_lead_yaw: float = Field(
         default=1.0, gt=0, le=1,
         description="< 1: while the identified lateral thrust acts ahead of the centre in the direction of "

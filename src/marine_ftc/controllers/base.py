@@ -11,7 +11,9 @@ A controller is anything with::
 ``state`` is ``[x, y, psi, u, v, r]`` measured at the sample instant ``t`` and ``reference`` the
 9-vector of :mod:`marine_ftc.reference`.  The command is held until the next sample.
 A controller may also have ``reference_preview: float`` (s, default 0): it is then handed the
-reference smoothed by a window that wide centred on ``t`` (:mod:`marine_ftc.preview`).
+reference smoothed by a window that wide centred on ``t`` (:mod:`marine_ftc.preview`); with
+``reference_itself: bool`` (default False) as well, an 18-vector: that smoothed reference, then
+the reference itself (PEFC-FA's ``fallback_aofc_without_preview``).
 Parameters live in the constructor, learned state is cleared by ``reset`` (scikit-learn style).
 
 :class:`CompiledController` keeps parameters and state in flat float arrays and steps through its
@@ -64,6 +66,8 @@ class CompiledController:
         self.config = config
         #: s, the window of the reference this controller sees (its config's reference_preview)
         self.reference_preview = float(getattr(config, "reference_preview", 0.0))
+        #: with a preview, whether it is also handed the reference itself (module docstring)
+        self.reference_itself = False
         self.state = self._state0.copy()
         self._cmd = np.zeros(n_thrusters)
         self._diag = np.zeros(max(len(self.diagnostic_names), 1))

@@ -158,13 +158,22 @@ def kinematic_step(p: np.ndarray, s: np.ndarray, x: np.ndarray, ref: np.ndarray,
 
 
 @njit(cache=True)
+def kinematic_law_again(p: np.ndarray, x: np.ndarray, ref: np.ndarray, acc: np.ndarray,
+                        kin: np.ndarray, options: np.ndarray) -> None:
+    """``kin`` (Eqs. 2, 5-7) again, for a reference ``ref`` and law ``options``, with the header's
+    gains and error limits and the accelerations :func:`kinematic_step` computed; the kinematic
+    state is not touched (PEFC-FA's ``fallback_rotation`` and ``fallback_aofc_without_preview``)."""
+    i_gains = at(p, HP.kinematic_gains)
+    kinematic_law(x, ref, p[i_gains], p[i_gains + 1], p[i_gains + 2], value(p, HP.cos_guard), acc,
+                  kin, options)
+
+
+@njit(cache=True)
 def kinematic_rotation(p: np.ndarray, x: np.ndarray, ref: np.ndarray, acc: np.ndarray,
                        kin: np.ndarray) -> None:
     """``kin`` again from the rotation form of the law (non-singular at psi = +-pi/2), with the
     header's gains and error limits and the accelerations :func:`kinematic_step` computed;
     the kinematic state is not touched (PEFC-FA's ``fallback_rotation``)."""
-    i_gains = at(p, HP.kinematic_gains)
     options = view(p, HP.kinematic_options).copy()
     options[3] = 1.0
-    kinematic_law(x, ref, p[i_gains], p[i_gains + 1], p[i_gains + 2], value(p, HP.cos_guard), acc,
-                  kin, options)
+    kinematic_law_again(p, x, ref, acc, kin, options)

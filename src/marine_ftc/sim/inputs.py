@@ -79,13 +79,15 @@ class SimulationInputs(RunTables):
 
     controller: Controller | None = None
     meta: dict = field(default_factory=dict)
-    #: the reference the controller sees (its preview, :mod:`marine_ftc.preview`); None: ref_tab
+    #: the reference the controller sees (its preview, :mod:`marine_ftc.preview`, followed by
+    #: ``ref_tab`` when it asks for the reference itself too); None: ref_tab
     controller_ref_tab: np.ndarray | None = None
 
     @property
     def controller_reference(self) -> np.ndarray:
-        """The table handed to the controller: ``ref_tab`` smoothed by its reference preview, or
-        ``ref_tab`` itself (every metric measures against ``ref_tab``)."""
+        """The table handed to the controller: ``ref_tab`` smoothed by its reference preview
+        (``(n_ticks, 18)`` with ``ref_tab`` in columns 9-17 when the controller has
+        ``reference_itself``), or ``ref_tab`` itself (every metric measures against ``ref_tab``)."""
         return self.ref_tab if self.controller_ref_tab is None else self.controller_ref_tab
 
 
@@ -177,6 +179,8 @@ def compile_scenario(sc: Scenario, controller: str | Controller | None = None,
     ctrl_ref = None
     if window > 0:
         ctrl_ref = preview_table(sc.reference, tables.n_ticks, tables.sample_time, window)
+        if getattr(ctrl, "reference_itself", False):  # and the reference itself, in entries 9-17
+            ctrl_ref = np.ascontiguousarray(np.hstack([ctrl_ref, tables.ref_tab]))
         meta["reference_preview"] = window
     return SimulationInputs(**fields, controller=ctrl, meta=meta, controller_ref_tab=ctrl_ref)
 

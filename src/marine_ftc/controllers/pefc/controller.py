@@ -95,6 +95,7 @@ def _fault_aware_values(fa: FaultAwareConfig, ts: float) -> dict[str, object]:
         "fa_fb_aofc_escape": fa.fallback_aofc_escape,
         "fa_fb_aofc_escape_rate": fa.fallback_aofc_escape_rate,
         "fa_fb_aofc_escape_transient": _flag(fa.fallback_aofc_escape_transient),
+        "fa_aofc_without_preview": _flag(fa.fallback_aofc_without_preview),
         "fa_fb_capability_aofc": _flag((fa.fallback_law if fa.fallback_capability_law == "same"
                                         else fa.fallback_capability_law) == "aofc"),
         **aofc_gain_values(fa.fallback_aofc, prefix="fa_aofc_"),
@@ -154,6 +155,8 @@ class PEFCController(CompiledController):
                                        pefc_state0(cfg, ctx))
         super().__init__(name, p, s0, ctx.n_thrusters, names, cfg)
         self.variant = variant
+        # the fallback's AOFC law tracks the reference itself: the simulation appends it
+        self.reference_itself = bool(cfg.fault_aware.fallback_aofc_without_preview)
 
 
 def _build(cfg: PEFCConfig, ctx: ControlContext, name: str, variant: str | None, trigger: bool):

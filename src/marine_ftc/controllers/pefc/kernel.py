@@ -16,7 +16,7 @@ import numpy as np
 from numba import njit
 
 from marine_ftc.controllers.aofc import aofc_law
-from marine_ftc.controllers.kinematic import KIN_SIZE, Kin, kinematic_rotation, kinematic_step
+from marine_ftc.controllers.kinematic import KIN_SIZE, Kin, kinematic_law_again, kinematic_rotation, kinematic_step
 from marine_ftc.controllers.layout import (
     HP,
     KS,
@@ -102,11 +102,15 @@ def pefc_step(p, s, t, x, ref, cmd, diag):
     aofc_fallback = aofc_fallback and value(s, S.fb_escaped) == 0.0  # ... until it hands over (escape)
     if run_aofc:  # AOFC's law runs every sample, so its adaptive gains are warm when needed
         aofc_cmd = np.zeros(n)
-        aofc_law(p, s, x, kin, at(p, P.fa_aofc_surface_gain), value(p, P.fa_aofc_rho0),
+        kin_a = kin
+        if flag(p, P.fa_aofc_without_preview) and ref.shape[0] >= 18:  # on the reference itself
+            kin_a = np.zeros(KIN_SIZE)
+            kinematic_law_again(p, x, ref[9:18], acc, kin_a, view(p, HP.kinematic_options))
+        aofc_law(p, s, x, kin_a, at(p, P.fa_aofc_surface_gain), value(p, P.fa_aofc_rho0),
                  value(p, P.fa_aofc_boundary_layer), at(p, P.fa_aofc_adaptation_rate),
                  at(p, P.fa_aofc_leakage), flag(p, P.fa_aofc_model_compensation),
                  at(s, S.aofc_k_hat), aofc_cmd, np.zeros(3), np.zeros(3),
-                 lead_yaw_scale(p, s, x[3], kin[Kin.e + 2]))  # softer yaw while the lateral thrust leads
+                 lead_yaw_scale(p, s, x[3], kin_a[Kin.e + 2]))  # softer yaw while the lateral thrust leads
     if fallback and aofc_fallback:  # its command, realised exactly through P^-1 (Eq. 15)
         alloc_status = 3
         theta_max = view(p, HP.theta_max)

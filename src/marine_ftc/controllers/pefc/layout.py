@@ -80,6 +80,8 @@ PEFC_PARAMS, PEFC_STATE, PEFC_DIAG = controller_layouts(
               "(0: never)"),
         Field("fa_fb_aofc_escape_transient", 1, "1: with an escape, a fallback started in the start transient "
               "runs the pefc law from its start"),
+        Field("fa_aofc_without_preview", 1, "1: the fallback's AOFC law tracks the reference itself (entries "
+              "9-17 of ref, when the simulation hands them), not the preview"),
         Field("fa_aofc_surface_gain", 3, "fallback AOFC: K, 1/s"),
         Field("fa_aofc_rho0", 1, "fallback AOFC: rho0"),
         Field("fa_aofc_boundary_layer", 1, "fallback AOFC: eps, m/s"),
