@@ -105,6 +105,8 @@ ABLATION = (
     # the start transient's law (docs/pefc_fa.md, "The start transient's law", fourteenth session)
     ("start-transient fallback on the pefc law (before the fourteenth session)",
      {"fault_aware.fallback_aofc_escape_transient": True}),
+    ("AOFC fallback on the preview (before the fourteenth session)",
+     {"fault_aware.fallback_aofc_without_preview": False}),
     # on the fallback before the eighth session: the AOFC fallback (docs/pefc_fa.md, "The AOFC
     # fallback", sixth session) and the capability fallback ("The capability fallback", seventh)
     ("previous fallback + AOFC's law", {**_PREVIOUS_FALLBACK, "fault_aware.fallback_law": "aofc"}),

@@ -78,6 +78,7 @@ def pefc_step(p, s, t, x, ref, cmd, diag):
     kin = np.zeros(KIN_SIZE)
     kinematic_step(p, s, x, ref, acc, kin)  # Eqs. 2, 5-7
     fallback = False
+    rotated = False
     if identification and flag(p, P.fa_fallback):  # PEFC-FA: is the identified model wrong?
         fallback = fallback_supervisor(p, s, kin[Kin.e:Kin.e + 3], x[5] - ref[5])  # e, r - r_d
         if fallback:
@@ -86,6 +87,7 @@ def pefc_step(p, s, t, x, ref, cmd, diag):
             if flag(p, P.fa_fb_rotation) and abs(np.cos(x[2])) <= value(p, P.fa_fb_rotation_cos):
                 # the kinematic law that is not singular at +-pi/2
                 kinematic_rotation(p, x, ref, acc, kin)
+                rotated = True
     delta = np.zeros(3)
     w = np.zeros(3)
     observer_sample(p, s, x, first, delta, w)  # Eq. 20, Lemma 1
@@ -105,7 +107,10 @@ def pefc_step(p, s, t, x, ref, cmd, diag):
         kin_a = kin
         if flag(p, P.fa_aofc_without_preview) and ref.shape[0] >= 18:  # on the reference itself
             kin_a = np.zeros(KIN_SIZE)
-            kinematic_law_again(p, x, ref[9:18], acc, kin_a, view(p, HP.kinematic_options))
+            options = view(p, HP.kinematic_options).copy()
+            if rotated:  # the fallback's kinematic law, as above
+                options[3] = 1.0
+            kinematic_law_again(p, x, ref[9:18], acc, kin_a, options)
         aofc_law(p, s, x, kin_a, at(p, P.fa_aofc_surface_gain), value(p, P.fa_aofc_rho0),
                  value(p, P.fa_aofc_boundary_layer), at(p, P.fa_aofc_adaptation_rate),
                  at(p, P.fa_aofc_leakage), flag(p, P.fa_aofc_model_compensation),
