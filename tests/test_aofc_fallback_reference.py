@@ -39,6 +39,40 @@ def test_the_simulation_hands_the_reference_itself_only_to_a_controller_that_ask
     assert compile_scenario(sc, "aofc").controller_reference.shape == (inp.n_ticks, 9)
 
 
+class _Recorder:
+    """A plain-Python controller (the protocol) that commands nothing and keeps what it is handed."""
+
+    name = "recorder"
+    n_thrusters = 4
+    diagnostic_names = ()
+    reference_preview = 1.2
+
+    def __init__(self, itself):
+        self.reference_itself = itself
+        self.seen = []
+
+    def reset(self):
+        self.seen = []
+
+    def step(self, t, state, reference):
+        self.seen.append(np.array(reference))
+        return np.zeros(4), np.zeros(0)
+
+
+def test_a_controller_object_of_ones_own_can_ask_for_the_reference_itself():
+    sc = _paper(**{"simulation.duration": 2.0, "simulation.transient": 0.0, "faults": []})
+    for itself, width in ((True, 18), (False, 9)):
+        ctrl = _Recorder(itself)
+        simulate(sc, controller=ctrl, record_scenario=False)
+        assert ctrl.seen and all(r.shape == (width,) for r in ctrl.seen)
+    ctrl = _Recorder(True)
+    simulate(sc, controller=ctrl, record_scenario=False)
+    inp = compile_scenario(sc, _Recorder(True))
+    seen = np.array(ctrl.seen)
+    np.testing.assert_array_equal(seen, inp.controller_reference[:len(seen)])
+    np.testing.assert_array_equal(seen[:, 9:], inp.ref_tab[:len(seen)])  # the reference itself
+
+
 def _always_aofc(duration, **over):
     """pefc-fa with a fallback from the first sample to the end, on AOFC's law with no hand-over:
     its command is AOFC's law's throughout."""
