@@ -35,8 +35,7 @@ def test_the_simulation_hands_the_reference_itself_only_to_a_controller_that_ask
     np.testing.assert_array_equal(ref[:, 9:], inp.ref_tab)
     off = compile_scenario(_paper(**{FA + "fallback_aofc_without_preview": False}), "pefc-fa")
     assert off.controller_reference.shape == (off.n_ticks, 9)  # the preview alone, as before
-    assert compile_scenario(sc, "aofc").controller_reference is not None
-    assert compile_scenario(sc, "aofc").controller_reference.shape == (inp.n_ticks, 9)
+    assert compile_scenario(sc, "aofc").controller_reference.shape == (inp.n_ticks, 9)  # no preview
 
 
 class _Recorder:

@@ -214,8 +214,8 @@ def fallback_supervisor(p, s, e, rate_error):
     a hysteresis). With ``fa_fb_aofc_escape`` or ``fa_fb_aofc_escape_rate`` > 0, ``fb_escaped`` is set
     (the kernel then runs the pefc law, not AOFC's, for the rest of the fallback) at the
     start of a fallback before the errors have first settled (with ``fa_fb_aofc_escape_transient``),
-    and once the errors pass that
-    multiple of the thresholds or ``|rate_error|`` (r - r_d, rad/s) that rate. With
+    and once the errors pass that multiple of the thresholds or ``|rate_error|`` (r - r_d, rad/s)
+    that rate. With
     ``fa_fb_infeasible`` < 1, once the errors have settled, the errors start it at that share of the
     thresholds while the fault-aware allocation has been infeasible (``sat_run``, kept by
     :func:`fault_aware_allocation`) for ``fa_fb_infeasible_samples`` in a row: the identified model
