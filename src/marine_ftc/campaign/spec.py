@@ -464,6 +464,8 @@ _LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.{k}" for c in ("pefc
 _LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.{k}" for c in ("pefc", "pefc_fa")
                                for k in ("fallback_aofc_lead_yaw", "fallback_aofc_lead",
                                          "fallback_aofc_lead_heading", "fallback_aofc_lead_speed"))
+# the lead's memory (docs/pefc_fa.md, fifteenth session)
+_LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.fallback_aofc_lead_memory" for c in ("pefc", "pefc_fa"))
 # the infeasibility start of the fallback (docs/pefc_fa.md, "The infeasibility start")
 _LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.{k}" for c in ("pefc", "pefc_fa")
                                for k in ("fallback_infeasible", "fallback_infeasible_time"))

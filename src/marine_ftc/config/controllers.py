@@ -427,6 +427,13 @@ class FaultAwareConfig(BaseModel):
         default=0.1, gt=0,
         description="m/s, with fallback_aofc_lead_yaw: the surge speed below which there is no lead (no "
         "direction of travel)")
+    fallback_aofc_lead_memory: float = Field(
+        default=0.0, ge=0,
+        description="s, with fallback_aofc_lead_yaw: > 0: the lead weighs each thruster by the largest "
+        "effectiveness identified within about that long (a peak that falls at 1/memory per second; a latched "
+        "thruster by its peak too; a thruster re-admitted by the re-test adds nothing for latch_time), so an "
+        "alive thruster read as dead for a few seconds does not soften the yaw (docs/pefc_fa.md, \"The lead's "
+        "memory\"); 0: the identification of the sample, a latched thruster as none")
     fallback_aofc: AOFCConfig = Field(
         default_factory=AOFCConfig, description="AOFC's gains for fallback_law = aofc ([controller.aofc]'s defaults)")
     regression_filter: float = Field(

@@ -101,6 +101,7 @@ def _fault_aware_values(fa: FaultAwareConfig, ts: float) -> dict[str, object]:
         **aofc_gain_values(fa.fallback_aofc, prefix="fa_aofc_"),
         "fa_aofc_lead_yaw": fa.fallback_aofc_lead_yaw, "fa_aofc_lead": fa.fallback_aofc_lead,
         "fa_aofc_lead_heading": fa.fallback_aofc_lead_heading, "fa_aofc_lead_speed": fa.fallback_aofc_lead_speed,
+        "fa_aofc_lead_decay": ts / fa.fallback_aofc_lead_memory if fa.fallback_aofc_lead_memory > 0 else 0.0,
     }
 
 

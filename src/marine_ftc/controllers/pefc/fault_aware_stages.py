@@ -190,6 +190,7 @@ def readmit(p, s, i):
     view(s, S.latched)[i] = 0.0
     view(s, S.latch_count)[i] = 0.0
     view(s, S.latch_age)[i] = 0.0
+    view(s, S.lead_hold)[i] = value(p, P.fa_latch_samples)  # the lead's memory: on trust, not evidence
     rls_theta[i] = 1.0
     for j in range(m_id):
         rls_P[i, j] = 0.0
@@ -367,6 +368,8 @@ def lateral_lead(p, s, u):
     as if applied on the centreline at ``x_i = G[2, i] / G[1, i]`` (its line of action's crossing).
     The lead is the mean of ``x_i`` weighted by ``|G[1, i]|`` x the identified effectiveness
     (a latched thruster: none), over the largest ``|x_i|``, signed by the surge velocity ``u``.
+    With a memory (``fa_aofc_lead_decay`` > 0) the weight is the peak-held effectiveness of
+    :func:`lead_memory` instead, a latched thruster included.
     With thrust only ahead, a sway demand turns the bow the way the vehicle must go and travel
     carries it there; with thrust only behind it turns the bow away (the non-minimum-phase case),
     so only a stiff heading keeps the position (docs/pefc_fa.md, "The lateral lead")."""
@@ -374,7 +377,8 @@ def lateral_lead(p, s, u):
     if abs(u) < value(p, P.fa_aofc_lead_speed):
         return 0.0
     g = view(p, HP.g)
-    zeta = view(s, S.rls_theta)
+    memory = value(p, P.fa_aofc_lead_decay) > 0.0
+    zeta = view(s, S.lead_peak) if memory else view(s, S.rls_theta)
     latched = view(s, S.latched)
     lever = 0.0
     num = 0.0
@@ -385,7 +389,7 @@ def lateral_lead(p, s, u):
             continue
         xi = g[2 * n + i] / g[n + i]
         lever = max(lever, abs(xi))
-        if latched[i] != 0.0:
+        if latched[i] != 0.0 and not memory:
             continue
         w = gy * min(max(zeta[i], 0.0), 1.0)
         num += w * xi
@@ -393,6 +397,29 @@ def lateral_lead(p, s, u):
     if den <= 0.0 or lever <= 0.0:
         return 0.0
     return num / (den * lever) * (1.0 if u > 0.0 else -1.0)
+
+
+@njit(cache=True)
+def lead_memory(p, s):
+    """The lead's memory (``fa_aofc_lead_decay`` = Ts / ``fallback_aofc_lead_memory``), once per
+    sample: each thruster's peak-held effectiveness ``max(zeta_id, peak - decay)``, so a thruster
+    counts in :func:`lateral_lead` with the most it has shown within about the memory, and an
+    alive one read as dead for a few seconds (a poor contact under slowly moving commands) keeps
+    its weight. A thruster the re-test re-admits (:func:`readmit`, ``zeta_id = 1`` on trust)
+    holds its peak for ``fa_latch_samples``: only what it shows after that is evidence. A
+    restart of the identification (an error-started fallback) is: the peaks follow it to 1."""
+    decay = value(p, P.fa_aofc_lead_decay)
+    if decay <= 0.0:
+        return
+    n = int(value(p, HP.n))
+    zeta = view(s, S.rls_theta)
+    peak = view(s, S.lead_peak)
+    hold = view(s, S.lead_hold)
+    for i in range(n):
+        if hold[i] > 0.0:
+            hold[i] -= 1.0
+        else:
+            peak[i] = max(min(max(zeta[i], 0.0), 1.0), peak[i] - decay)
 
 
 @njit(cache=True)

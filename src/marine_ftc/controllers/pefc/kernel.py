@@ -37,6 +37,7 @@ from marine_ftc.controllers.pefc.fault_aware_stages import (
     fault_aware_allocation,
     hold_latched_at_zero,
     identify_effectiveness,
+    lead_memory,
     lead_yaw_scale,
     update_every_sample,
 )
@@ -102,6 +103,7 @@ def pefc_step(p, s, t, x, ref, cmd, diag):
     run_aofc = identification and (fb_aofc or cap_aofc)
     aofc_fallback = identification and (cap_aofc if value(s, S.fb_cause) > 0.0 else fb_aofc)
     aofc_fallback = aofc_fallback and value(s, S.fb_escaped) == 0.0  # ... until it hands over (escape)
+    lead_memory(p, s)  # the lateral lead's peak-held effectiveness (fallback_aofc_lead_memory > 0)
     if run_aofc:  # AOFC's law runs every sample, so its adaptive gains are warm when needed
         aofc_cmd = np.zeros(n)
         kin_a = kin

@@ -95,6 +95,8 @@ PEFC_PARAMS, PEFC_STATE, PEFC_DIAG = controller_layouts(
         Field("fa_aofc_lead_heading", 1, "fallback AOFC: |e3|, rad, at which the full yaw gain is back "
               "(soft below half)"),
         Field("fa_aofc_lead_speed", 1, "fallback AOFC: |u|, m/s, below which there is no lead"),
+        Field("fa_aofc_lead_decay", 1, "fallback AOFC: fall of the lead's peak-held effectiveness per sample "
+              "(Ts / lead_memory; 0: no memory)"),
     ),
     state=(
         Field("y_hat", 3, "observer's Y_hat (Eq. 21)", default=0.0),
@@ -128,6 +130,8 @@ PEFC_PARAMS, PEFC_STATE, PEFC_DIAG = controller_layouts(
         Field("fb_settled", 1, "PEFC-FA: 1 once both errors have been below half the fallback thresholds",
               default=0.0),
         Field("aofc_k_hat", 4, "PEFC-FA: the fallback AOFC's adaptive gains k_hat_j, N"),
+        Field("lead_peak", "n", "PEFC-FA: the lead's peak-held identified effectiveness (lead_memory)", default=1.0),
+        Field("lead_hold", "n", "PEFC-FA: samples a re-admitted thruster's peak stays as it was", default=0.0),
         Field("fb_cause", 1, "PEFC-FA: what started the last fallback: 1 the capability, 0 the errors",
               default=0.0),
         Field("fb_lack", 1, "PEFC-FA: samples in a row with fewer than three capable thrusters", default=0.0),
