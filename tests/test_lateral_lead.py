@@ -25,6 +25,12 @@ def _with(s, zeta, latched=(0.0, 0.0, 0.0, 0.0)):
     return s
 
 
+def _instant():
+    """pefc-fa's packed parameters and state with the lead read from the sample's identification
+    (no memory: docs/pefc_fa.md, "The lead's memory", is tested in test_lead_memory.py)."""
+    return packed_pefc_fa(fallback_aofc_lead_memory=0.0)
+
+
 def _reference_lead(zeta, latched, u):
     """The lead from its definition, on paper's G: x_i = G[2, i] / G[1, i], weights |G[1, i]| zeta_i."""
     x = PAPER_G[2] / PAPER_G[1]
@@ -33,7 +39,7 @@ def _reference_lead(zeta, latched, u):
 
 
 def test_paper_gs_front_thrusters_lead_and_its_rear_ones_trail():
-    p, s = packed_pefc_fa()
+    p, s = _instant()
     assert p[field_start(p, P.fa_aofc_lead_yaw)] == 0.25  # on in pefc-fa by default
     lead = lambda zeta, u=1.0, latched=(0.0,) * 4: lateral_lead(p, _with(s, zeta, latched), u)  # noqa: E731
     assert lead([1.0, 1.0, 1.0, 1.0]) == pytest.approx(0.0, abs=1e-12)  # healthy: balanced
@@ -53,7 +59,7 @@ def test_paper_gs_front_thrusters_lead_and_its_rear_ones_trail():
        st.lists(st.sampled_from([0.0, 1.0]), min_size=4, max_size=4),
        st.floats(0.2, 2.0), st.booleans())
 def test_the_lead_is_its_definition_and_a_mirror_of_the_thrusters_negates_it(zeta, latched, u, astern):
-    p, s = packed_pefc_fa()
+    p, s = _instant()
     zeta = np.array(zeta)
     latched = np.array(latched)
     u = -u if astern else u
@@ -72,7 +78,7 @@ def test_the_lead_is_its_definition_and_a_mirror_of_the_thrusters_negates_it(zet
 
 
 def test_the_yaw_factor_falls_to_the_share_with_the_lead_and_comes_back_with_the_heading_error():
-    p, s = packed_pefc_fa()
+    p, s = _instant()
     front = _with(s, [1.0, 1.0, 0.0, 0.0])
     rear = _with(s, [0.0, 0.0, 1.0, 1.0])
     assert lead_yaw_scale(p, front, 1.0, 0.0) == pytest.approx(0.25)  # lead 1 >= 0.6: the share
@@ -85,7 +91,7 @@ def test_the_yaw_factor_falls_to_the_share_with_the_lead_and_comes_back_with_the
     assert lead_yaw_scale(p, front, 1.0, 0.2) == pytest.approx(0.25)
     assert lead_yaw_scale(p, front, 1.0, -0.3) == pytest.approx(0.25 + 0.75 * 0.5)
     assert lead_yaw_scale(p, front, 1.0, 0.4) == 1.0
-    p_off, s_off = packed_pefc_fa(fallback_aofc_lead_yaw=1.0)
+    p_off, s_off = packed_pefc_fa(fallback_aofc_lead_yaw=1.0, fallback_aofc_lead_memory=0.0)
     assert lead_yaw_scale(p_off, _with(s_off, [1.0, 1.0, 0.0, 0.0]), 1.0, 0.0) == 1.0
 
 

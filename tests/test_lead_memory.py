@@ -77,6 +77,14 @@ def test_a_thruster_readmitted_on_trust_adds_nothing_to_the_lead_for_latch_time(
     assert peak[3] == 1.0
 
 
+def test_pefc_fa_remembers_4_s_and_the_key_defaults_to_no_memory_elsewhere():
+    p, _ = packed_pefc_fa()
+    assert p[field_start(p, P.fa_aofc_lead_decay)] == pytest.approx(0.01 / 4.0)
+    from marine_ftc.config.controllers import FaultAwareConfig
+
+    assert FaultAwareConfig().fallback_aofc_lead_memory == 0.0
+
+
 def test_without_a_memory_the_lead_is_the_samples_identification_and_the_peaks_are_not_kept():
     p, s = packed_pefc_fa(fallback_aofc_lead_memory=0.0)
     assert p[field_start(p, P.fa_aofc_lead_decay)] == 0.0

@@ -1012,12 +1012,17 @@ def test_with_an_escape_a_fallback_of_the_start_transient_runs_the_pefc_law():
                                       aofc)
 
 
-@pytest.mark.parametrize("escape", [{"fallback_aofc_escape": 2.0}, {"fallback_aofc_escape_rate": 1.0}])
+@pytest.mark.parametrize("escape", [{"fallback_aofc_escape": 2.0, "fallback_aofc_lead_memory": 0.0},
+                                    {"fallback_aofc_escape_rate": 1.0}])
 def test_the_escape_keeps_the_lagging_bluerov2_that_an_aofc_fallback_loses(escape):
     # docs/pefc_fa.md, "The escape from an AOFC fallback": with model error, sensors and the
     # T200-like lag the fallback starts early (~1.8 s) and runs almost the whole run; AOFC's law
     # there (as AOFC itself) rings in yaw (|r - r_d| ~2 rad/s within 0.25 s) and loses the vehicle
-    # (~10 m); the default pefc law holds it (~0.2 m), and so does a hand-over to it
+    # (~10 m); the default pefc law holds it (~0.2 m), and so does a hand-over to it. The rate
+    # escape hands over in time on today's defaults; the position escape (2 x the thresholds)
+    # only while the lead reads the sample's identification, whose misreadings of these healthy
+    # thrusters soften the yaw now and then (with the lead's 4 s memory, or the lead off, it is
+    # lost: docs/pefc_fa.md, "The lead's memory")
     assert _bluerov2_realism("all", 0, **_fa(**_K20)) > 2.0
     assert _bluerov2_realism("all", 0, **_fa(**{**_K20, **escape})) < 0.35
 

@@ -555,7 +555,8 @@ def pefc_fa_defaults() -> PEFCConfig:
     reference"), handed over to the pefc law when the yaw rate rings (1 rad/s;
     docs/pefc_fa.md, "The escape"), and
     ends only once three thrusters are back at 0.4, its AOFC law's yaw softer while the lateral
-    thrust leads (docs/pefc_fa.md, "The lateral lead"), and starting at half its error thresholds
+    thrust leads (docs/pefc_fa.md, "The lateral lead"), a lead that remembers a thruster's
+    effectiveness for 4 s ("The lead's memory"), and starting at half its error thresholds
     once the allocation has been out of reach for 0.3 s ("The infeasibility start"); a 1.2 s
     preview of the reference (docs/pefc_fa.md, "Reference preview"); and a latch that counts only
     samples within 2 s of a thruster's own command change (docs/pefc_fa.md, "The capability
@@ -573,7 +574,7 @@ def pefc_fa_defaults() -> PEFCConfig:
                                      fallback_aofc_escape_rate=1.0, fallback_capability_end=0.4,
                                      latch_excitation_window=2.0, fallback_aofc_lead_yaw=0.25,
                                      fallback_infeasible=0.5, fallback_aofc_escape_transient=False,
-                                     fallback_aofc_without_preview=True))
+                                     fallback_aofc_without_preview=True, fallback_aofc_lead_memory=4.0))
 
 
 # ----------------------------------------------------------------------------- the section
