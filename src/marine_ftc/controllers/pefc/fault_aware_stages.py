@@ -407,7 +407,8 @@ def lead_memory(p, s):
     alive one read as dead for a few seconds (a poor contact under slowly moving commands) keeps
     its weight. A thruster the re-test re-admits (:func:`readmit`, ``zeta_id = 1`` on trust)
     holds its peak for ``fa_latch_samples``: only what it shows after that is evidence. A
-    restart of the identification (an error-started fallback) is: the peaks follow it to 1."""
+    restart of the identification (an error-started fallback) is not held: the peaks follow the
+    estimates to 1."""
     decay = value(p, P.fa_aofc_lead_decay)
     if decay <= 0.0:
         return
