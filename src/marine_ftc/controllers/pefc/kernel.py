@@ -103,8 +103,8 @@ def pefc_step(p, s, t, x, ref, cmd, diag):
     run_aofc = identification and (fb_aofc or cap_aofc)
     aofc_fallback = identification and (cap_aofc if value(s, S.fb_cause) > 0.0 else fb_aofc)
     aofc_fallback = aofc_fallback and value(s, S.fb_escaped) == 0.0  # ... until it hands over (escape)
-    lead_memory(p, s)  # the lateral lead's peak-held effectiveness (fallback_aofc_lead_memory > 0)
     if run_aofc:  # AOFC's law runs every sample, so its adaptive gains are warm when needed
+        lead_memory(p, s)  # the lateral lead's peak-held effectiveness, read only by this law
         aofc_cmd = np.zeros(n)
         kin_a = kin
         if flag(p, P.fa_aofc_without_preview) and ref.shape[0] >= 18:  # on the reference itself
