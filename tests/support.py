@@ -189,6 +189,16 @@ def packed_pefc_fa(**fault_aware):
     return c.params.copy(), c.state.copy()
 
 
+def reference_lead(zeta, latched=(0.0,) * 4, u=1.0) -> float:
+    """PEFC-FA's lateral lead from its definition, on paper's G: ``x_i = G[2, i] / G[1, i]``,
+    weights ``|G[1, i]| zeta_i`` (a latched thruster none), over the largest ``|x_i|``, signed by ``u``."""
+    from marine_ftc.thrusters import PAPER_G
+
+    x = PAPER_G[2] / PAPER_G[1]
+    w = np.abs(PAPER_G[1]) * np.clip(zeta, 0.0, 1.0) * (np.asarray(latched) == 0.0)
+    return float(np.sign(u) * (w @ x) / (w.sum() * np.abs(x).max()))
+
+
 def field_start(a, k: int) -> int:
     """Offset of field ``k`` in a packed array (its header holds the offsets)."""
     return int(a[1 + k])

@@ -5,14 +5,13 @@ import numpy as np
 import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
-from support import assert_fault_aware_key_refused, field_start, packed_pefc_fa
+from support import assert_fault_aware_key_refused, field_start, packed_pefc_fa, reference_lead
 
 from marine_ftc.campaign import set_path
 from marine_ftc.controllers.pefc.fault_aware_stages import lateral_lead, lead_yaw_scale
 from marine_ftc.controllers.pefc.layout import PEFC_PARAMS, PEFC_STATE
 from marine_ftc.scenario import builtin_scenario, validate_scenario
 from marine_ftc.simulate import simulate
-from marine_ftc.thrusters import PAPER_G
 
 P = PEFC_PARAMS.Index
 S = PEFC_STATE.Index
@@ -29,13 +28,6 @@ def _instant():
     """pefc-fa's packed parameters and state with the lead read from the sample's identification
     (no memory: docs/pefc_fa.md, "The lead's memory", is tested in test_lead_memory.py)."""
     return packed_pefc_fa(fallback_aofc_lead_memory=0.0)
-
-
-def _reference_lead(zeta, latched, u):
-    """The lead from its definition, on paper's G: x_i = G[2, i] / G[1, i], weights |G[1, i]| zeta_i."""
-    x = PAPER_G[2] / PAPER_G[1]
-    w = np.abs(PAPER_G[1]) * np.clip(zeta, 0.0, 1.0) * (np.asarray(latched) == 0.0)
-    return float(np.sign(u) * (w @ x) / (w.sum() * np.abs(x).max()))
 
 
 def test_paper_gs_front_thrusters_lead_and_its_rear_ones_trail():
@@ -70,7 +62,7 @@ def test_the_lead_is_its_definition_and_a_mirror_of_the_thrusters_negates_it(zet
     # a few subnormal weights (e.g. 2e-308) still give a lead, but not the identity to 1e-12
     assume(identified > 1e-3)
     lead = lateral_lead(p, _with(s, zeta, latched), u)
-    assert lead == pytest.approx(_reference_lead(zeta, latched, u), abs=1e-12)
+    assert lead == pytest.approx(reference_lead(zeta, latched, u), abs=1e-12)
     assert -1.0 - 1e-12 <= lead <= 1.0 + 1e-12
     # front and rear swapped (T1 <-> T3, T2 <-> T4: the same lateral forces at -x): minus the lead
     swap = [2, 3, 0, 1]

@@ -4,11 +4,10 @@ an alive thruster read as dead for a few seconds does not soften the AOFC fallba
 
 import numpy as np
 import pytest
-from support import assert_fault_aware_key_refused, field_start, packed_pefc_fa
+from support import assert_fault_aware_key_refused, field_start, packed_pefc_fa, reference_lead
 
 from marine_ftc.controllers.pefc.fault_aware_stages import lateral_lead, lead_memory, readmit
 from marine_ftc.controllers.pefc.layout import PEFC_PARAMS, PEFC_STATE
-from marine_ftc.thrusters import PAPER_G
 
 P = PEFC_PARAMS.Index
 S = PEFC_STATE.Index
@@ -17,13 +16,6 @@ S = PEFC_STATE.Index
 def _field(a, k, n=4):
     i = field_start(a, k)
     return a[i:i + n]  # a view: writes reach the packed array
-
-
-def _instant_lead(zeta, latched=(0.0,) * 4, u=1.0):
-    """The lead from its definition on paper's G (weights |G[1, i]| zeta_i, a latched thruster none)."""
-    x = PAPER_G[2] / PAPER_G[1]
-    w = np.abs(PAPER_G[1]) * np.clip(zeta, 0.0, 1.0) * (np.asarray(latched) == 0.0)
-    return float(np.sign(u) * (w @ x) / (w.sum() * np.abs(x).max()))
 
 
 def _steps(p, s, k):
@@ -44,10 +36,10 @@ def test_an_alive_thruster_read_as_dead_keeps_its_weight_and_loses_it_at_one_ove
     theta[2] = 0.0  # T3 (rear) now read as dead: after 2 s it still counts with 0.25
     _steps(p, s, 200)
     assert peak[2] == pytest.approx(0.25, abs=1e-9)
-    assert lateral_lead(p, s, 1.0) == pytest.approx(_instant_lead([1.0, 1.0, 0.25, 1.0]), abs=1e-12)
+    assert lateral_lead(p, s, 1.0) == pytest.approx(reference_lead([1.0, 1.0, 0.25, 1.0]), abs=1e-12)
     _steps(p, s, 300)  # and none once the memory has passed
     assert peak[2] == 0.0
-    assert lateral_lead(p, s, 1.0) == pytest.approx(_instant_lead([1.0, 1.0, 0.0, 1.0]), abs=1e-12)
+    assert lateral_lead(p, s, 1.0) == pytest.approx(reference_lead([1.0, 1.0, 0.0, 1.0]), abs=1e-12)
     theta[2] = 0.6  # evidence of thrust counts at once
     _steps(p, s, 1)
     assert peak[2] == 0.6
@@ -59,7 +51,7 @@ def test_with_a_memory_a_latched_thruster_counts_by_its_peak():
     assert lateral_lead(p, s, 1.0) == pytest.approx(0.0, abs=1e-12)
     _field(s, S.rls_theta)[2] = 0.0
     _steps(p, s, 801)  # its peak has fallen: as the instant lead, the rear one gone
-    assert lateral_lead(p, s, 1.0) == pytest.approx(_instant_lead([1.0, 1.0, 0.0, 1.0]), abs=1e-12)
+    assert lateral_lead(p, s, 1.0) == pytest.approx(reference_lead([1.0, 1.0, 0.0, 1.0]), abs=1e-12)
 
 
 def test_a_thruster_readmitted_on_trust_adds_nothing_to_the_lead_for_latch_time():
@@ -95,7 +87,7 @@ def test_without_a_memory_the_lead_is_the_samples_identification_and_the_peaks_a
     _steps(p, s, 100)
     np.testing.assert_array_equal(peak, before)
     assert lateral_lead(p, s, 1.0) == pytest.approx(
-        _instant_lead([1.0, 1.0, 0.2, 0.0], latched=(0.0, 0.0, 0.0, 1.0)), abs=1e-12)
+        reference_lead([1.0, 1.0, 0.2, 0.0], latched=(0.0, 0.0, 0.0, 1.0)), abs=1e-12)
 
 
 @pytest.mark.parametrize("bad", [-1.0, "long"])
