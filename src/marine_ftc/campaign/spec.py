@@ -466,6 +466,8 @@ _LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.{k}" for c in ("pefc
                                          "fallback_aofc_lead_heading", "fallback_aofc_lead_speed"))
 # the lead's memory (docs/pefc_fa.md, fifteenth session)
 _LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.fallback_aofc_lead_memory" for c in ("pefc", "pefc_fa"))
+# the lag's line of sight (docs/pefc_fa.md, sixteenth session)
+_LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.fallback_aofc_lag_lookahead" for c in ("pefc", "pefc_fa"))
 # the infeasibility start of the fallback (docs/pefc_fa.md, "The infeasibility start")
 _LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.{k}" for c in ("pefc", "pefc_fa")
                                for k in ("fallback_infeasible", "fallback_infeasible_time"))

@@ -434,6 +434,14 @@ class FaultAwareConfig(BaseModel):
         "thruster by its peak too; a thruster re-admitted by the re-test adds nothing for latch_time), so an "
         "alive thruster read as dead for a few seconds does not soften the yaw (docs/pefc_fa.md, \"The lead's "
         "memory\"); 0: the identification of the sample, a latched thruster as none")
+    fallback_aofc_lag_lookahead: float = Field(
+        default=0.0, ge=0,
+        description="m, > 0: while the identified lateral thrust acts behind the centre in the direction of "
+        "travel (a lateral lead at or below -fallback_aofc_lead[0], in full from -fallback_aofc_lead[1]; e.g. "
+        "only the rear thrusters left), a fallback running AOFC's law turns its heading reference towards the "
+        "path by atan(cross-track error / this) (line-of-sight guidance): a sway push from behind turns the bow "
+        "away, so travel, steered by the heading, is what brings the vehicle back sideways (docs/pefc_fa.md, "
+        "\"The lag's line of sight\"); 0: off")
     fallback_aofc: AOFCConfig = Field(
         default_factory=AOFCConfig, description="AOFC's gains for fallback_law = aofc ([controller.aofc]'s defaults)")
     regression_filter: float = Field(

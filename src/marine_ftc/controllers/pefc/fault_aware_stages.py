@@ -9,6 +9,8 @@ blocks themselves (RLS, least-|command| allocation) are in
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
@@ -421,6 +423,29 @@ def lead_memory(p, s):
             hold[i] -= 1.0
         else:
             peak[i] = max(min(max(zeta[i], 0.0), 1.0), peak[i] - decay)
+
+
+@njit(cache=True)
+def lag_line_of_sight(p, s, x, ref):
+    """The lag's line of sight (``fa_aofc_lag_lookahead`` > 0): while the identified lateral
+    thrust acts behind the centre (:func:`lateral_lead` at or below ``-fa_aofc_lead[0]``, in
+    full from ``-fa_aofc_lead[1]``), turn the heading reference ``ref[2]`` of the reference row
+    ``ref`` (9, in place) towards it by ``atan(e_lat / lookahead)``, ``e_lat`` the position
+    error across the reference heading, against the direction of travel's sign. A sway push from
+    behind turns the bow away from where the vehicle must go, so the surge velocity, steered by
+    the heading (``u sin(psi - psi_d)`` across), is what brings it back. Returns whether the
+    reference was turned."""
+    lookahead = value(p, P.fa_aofc_lag_lookahead)
+    if lookahead <= 0.0:
+        return False
+    lo_hi = view(p, P.fa_aofc_lead)
+    lag = -lateral_lead(p, s, x[3])  # 0 below fa_aofc_lead_speed: no travel to steer
+    share = min(max((lag - lo_hi[0]) / (lo_hi[1] - lo_hi[0]), 0.0), 1.0)
+    if share <= 0.0:
+        return False
+    across = -math.sin(ref[2]) * (x[0] - ref[0]) + math.cos(ref[2]) * (x[1] - ref[1])
+    ref[2] -= share * (1.0 if x[3] > 0.0 else -1.0) * math.atan(across / lookahead)
+    return True
 
 
 @njit(cache=True)

@@ -37,6 +37,7 @@ from marine_ftc.controllers.pefc.fault_aware_stages import (
     fault_aware_allocation,
     hold_latched_at_zero,
     identify_effectiveness,
+    lag_line_of_sight,
     lead_memory,
     lead_yaw_scale,
     update_every_sample,
@@ -107,12 +108,16 @@ def pefc_step(p, s, t, x, ref, cmd, diag):
         lead_memory(p, s)  # the lateral lead's peak-held effectiveness, read only by this law
         aofc_cmd = np.zeros(n)
         kin_a = kin
-        if flag(p, P.fa_aofc_without_preview) and ref.shape[0] >= 18:  # on the reference itself
+        own = flag(p, P.fa_aofc_without_preview) and ref.shape[0] >= 18  # on the reference itself
+        ref_a = ref[9:18].copy() if own else ref[0:9].copy()
+        # only rear lateral thrust left: the heading steers the vehicle back (line of sight)
+        steered = fallback and aofc_fallback and lag_line_of_sight(p, s, x, ref_a)
+        if own or steered:
             kin_a = np.zeros(KIN_SIZE)
             options = view(p, HP.kinematic_options).copy()
             if rotated:  # the fallback's kinematic law, as above
                 options[3] = 1.0
-            kinematic_law_again(p, x, ref[9:18], acc, kin_a, options)
+            kinematic_law_again(p, x, ref_a, acc, kin_a, options)
         aofc_law(p, s, x, kin_a, at(p, P.fa_aofc_surface_gain), value(p, P.fa_aofc_rho0),
                  value(p, P.fa_aofc_boundary_layer), at(p, P.fa_aofc_adaptation_rate),
                  at(p, P.fa_aofc_leakage), flag(p, P.fa_aofc_model_compensation),

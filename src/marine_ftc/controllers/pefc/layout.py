@@ -97,6 +97,8 @@ PEFC_PARAMS, PEFC_STATE, PEFC_DIAG = controller_layouts(
         Field("fa_aofc_lead_speed", 1, "fallback AOFC: |u|, m/s, below which there is no lead"),
         Field("fa_aofc_lead_decay", 1, "fallback AOFC: fall of the lead's peak-held effectiveness per sample "
               "(Ts / lead_memory; 0: no memory)"),
+        Field("fa_aofc_lag_lookahead", 1, "fallback AOFC: m, line-of-sight lookahead of the heading reference "
+              "while the lateral thrust lags (0: off)"),
     ),
     state=(
         Field("y_hat", 3, "observer's Y_hat (Eq. 21)", default=0.0),
