@@ -133,3 +133,11 @@ def test_a_healthy_run_never_turns_the_heading_reference_bit_for_bit():
 @pytest.mark.parametrize("bad", [-1.0, "far"])
 def test_a_bad_lookahead_is_refused_by_check_and_run_alike(tmp_path, bad):
     assert_fault_aware_key_refused(tmp_path, "fallback_aofc_lag_lookahead", bad)
+
+
+def test_pefc_fa_looks_5_m_ahead_and_the_key_defaults_to_off_elsewhere():
+    from marine_ftc.config.controllers import FaultAwareConfig
+
+    p, _ = packed_pefc_fa()
+    assert p[field_start(p, P.fa_aofc_lag_lookahead)] == 5.0
+    assert FaultAwareConfig().fallback_aofc_lag_lookahead == 0.0

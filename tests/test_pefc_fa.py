@@ -686,12 +686,14 @@ def test_the_aofc_fallback_commands_what_aofc_commands():
     # fallback_law = "aofc" with a threshold no error stays below: the fallback runs from the
     # first sample, and pefc-fa commands AOFC's law -- AOFC's own run, to rounding (P^-1 then
     # P, Eq. 15) -- updating every thruster at every sample. The lateral lead (PEFC-FA's own
-    # softer yaw gain, tests/test_lateral_lead.py) is off here; on, it departs from AOFC's law
-    # only once the identified sideways thrust leads
+    # softer yaw gain, tests/test_lateral_lead.py) and the lag's line of sight (its heading
+    # reference turned to the path, tests/test_lag_line_of_sight.py) are off here; on, they depart
+    # from AOFC's law only once the identified sideways thrust leads or lags
     fa = "controller.pefc_fa.fault_aware."
     over = {"simulation.duration": 45.0, fa + "fallback_law": "aofc", fa + "fallback_position": 1e-9,
             fa + "fallback_hold": 100.0, fa + "fallback_aofc_escape_rate": 0.0,
-            fa + "fallback_aofc.surface_gain": [2.0, 2.0, 40.0], fa + "fallback_aofc_lead_yaw": 1.0}
+            fa + "fallback_aofc.surface_gain": [2.0, 2.0, 40.0], fa + "fallback_aofc_lead_yaw": 1.0,
+            fa + "fallback_aofc_lag_lookahead": 0.0}
     a = simulate(_paper(**over), controller="pefc-fa", record_scenario=False).dataset
     b = simulate(_paper(**over), controller="aofc", record_scenario=False).dataset
     assert np.all(a["diag_allocation_status"].values == 3)
@@ -754,11 +756,16 @@ _TWO_LOST = [{"kind": "interruption", "thruster": 1, "start": 60.0, "end": 80.0}
 def test_the_capability_fallback_starts_on_the_identified_loss_and_ends_after_recovery():
     # two of four thrusters dead over 60-80 s: fewer than three left, which the identification
     # sees before the tracking error does; the fallback starts on it seconds earlier than on
-    # the error, ends once the thrusters are back, and they are used again
+    # the error, ends once the thrusters are back, and they are used again. The lag's line of
+    # sight is off: with it, AOFC's law has the vehicle back on the path (peak 1.0 m, not 2.2 m)
+    # before the thrusters return, and the identification, seeing only small commands, re-learns
+    # them only once the reference next turns (the fallback ends ~115 s;
+    # tests/test_lag_line_of_sight.py)
     fa = "controller.pefc_fa.fault_aware."
 
     def run(**over):
-        ds = simulate(_paper(**{"simulation.duration": 120.0, "faults": _TWO_LOST}, **over), controller="pefc-fa",
+        ds = simulate(_paper(**{"simulation.duration": 120.0, "faults": _TWO_LOST,
+                                fa + "fallback_aofc_lag_lookahead": 0.0}, **over), controller="pefc-fa",
                       record_scenario=False).dataset
         return ds["time"].values, ds["diag_allocation_status"].values == 3, ds
 

@@ -564,11 +564,12 @@ def pefc_fa_defaults() -> PEFCConfig:
     docs/pefc_fa.md, "The escape"), and
     ends only once three thrusters are back at 0.4, its AOFC law's yaw softer while the lateral
     thrust leads (docs/pefc_fa.md, "The lateral lead"), a lead that remembers a thruster's
-    effectiveness for 4 s ("The lead's memory"), and starting at half its error thresholds
-    once the allocation has been out of reach for 0.3 s ("The infeasibility start"); a 1.2 s
-    preview of the reference (docs/pefc_fa.md, "Reference preview"); and a latch that counts only
-    samples within 2 s of a thruster's own command change (docs/pefc_fa.md, "The capability
-    fallback's end level")."""
+    effectiveness for 4 s ("The lead's memory"), its heading steered back to the path over a 5 m
+    lookahead while the lateral thrust lags ("The lag's line of sight"), and starting at half its
+    error thresholds once the allocation has been out of reach for 0.3 s ("The infeasibility
+    start"); a 1.2 s preview of the reference (docs/pefc_fa.md, "Reference preview"); and a latch
+    that counts only samples within 2 s of a thruster's own command change (docs/pefc_fa.md, "The
+    capability fallback's end level")."""
     return PEFCConfig(
         delta=(3000.0, 2500.0, 8000.0),
         reference_preview=1.2,
@@ -582,7 +583,8 @@ def pefc_fa_defaults() -> PEFCConfig:
                                      fallback_aofc_escape_rate=1.0, fallback_capability_end=0.4,
                                      latch_excitation_window=2.0, fallback_aofc_lead_yaw=0.25,
                                      fallback_infeasible=0.5, fallback_aofc_escape_transient=False,
-                                     fallback_aofc_without_preview=True, fallback_aofc_lead_memory=4.0))
+                                     fallback_aofc_without_preview=True, fallback_aofc_lead_memory=4.0,
+                                     fallback_aofc_lag_lookahead=5.0))
 
 
 # ----------------------------------------------------------------------------- the section
