@@ -442,6 +442,13 @@ class FaultAwareConfig(BaseModel):
         "path by atan(cross-track error / this) (line-of-sight guidance): a sway push from behind turns the bow "
         "away, so travel, steered by the heading, is what brings the vehicle back sideways (docs/pefc_fa.md, "
         "\"The lag's line of sight\"); 0: off")
+    fallback_aofc_disturbance: float = Field(
+        default=0.0, ge=0, le=1,
+        description="> 0: a fallback running AOFC's law also subtracts this share of the observer's lumped "
+        "disturbance estimate D_hat (Eqs. 20-24, low-passed as the control law uses it) from the acceleration "
+        "its force demand is built on, as PEFC's Eq. 44 does: a stuck thrust, a lost effectiveness and the "
+        "current are compensated, not only dominated by AOFC's robust term (docs/pefc_fa.md, \"The AOFC "
+        "fallback's disturbance compensation\"); 0: AOFC's own law")
     fallback_aofc: AOFCConfig = Field(
         default_factory=AOFCConfig, description="AOFC's gains for fallback_law = aofc ([controller.aofc]'s defaults)")
     regression_filter: float = Field(

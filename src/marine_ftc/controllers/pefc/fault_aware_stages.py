@@ -16,6 +16,7 @@ from numba import njit
 
 from marine_ftc.controllers.allocation import allocate_fault_aware
 from marine_ftc.controllers.fault_aware import rls_update
+from marine_ftc.controllers.kinematic import Kin
 from marine_ftc.controllers.layout import HP, KS, flag, value, view
 from marine_ftc.controllers.pefc.layout import PEFC_PARAMS, PEFC_STATE
 from marine_ftc.controllers.projection import log_projection_inverse
@@ -446,6 +447,23 @@ def lag_line_of_sight(p, s, x, ref):
     across = -math.sin(ref[2]) * (x[0] - ref[0]) + math.cos(ref[2]) * (x[1] - ref[1])
     ref[2] -= share * (1.0 if x[3] > 0.0 else -1.0) * math.atan(across / lookahead)
     return True
+
+
+@njit(cache=True)
+def aofc_disturbance(p, s, kin):
+    """The AOFC fallback's disturbance compensation (``fa_aofc_disturbance`` > 0): ``kin`` with
+    that share of the observer's lumped disturbance estimate taken off the acceleration demand
+    ``dY_d/dt`` -- a copy, so that AOFC's law builds ``tau = M (dY_d/dt - D_hat - K s) - u_p
+    (+ f)`` as PEFC's Eq. 44 does with ``D_hat`` (low-passed as :func:`.stages.control_law` left
+    it this sample, R14). ``kin`` itself is returned with the key at 0."""
+    share = value(p, P.fa_aofc_disturbance)
+    if share <= 0.0:
+        return kin
+    d = view(s, S.d_filt) if flag(p, P.sw_compensation_filter) else view(s, S.d_hat)
+    out = kin.copy()
+    for a in range(3):
+        out[Kin.dy_d + a] -= share * d[a]
+    return out
 
 
 @njit(cache=True)

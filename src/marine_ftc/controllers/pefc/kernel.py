@@ -32,6 +32,7 @@ from marine_ftc.controllers.layout import (
     view,
 )
 from marine_ftc.controllers.pefc.fault_aware_stages import (
+    aofc_disturbance,
     effective_zeta,
     fallback_supervisor,
     fault_aware_allocation,
@@ -118,6 +119,8 @@ def pefc_step(p, s, t, x, ref, cmd, diag):
             if rotated:  # the fallback's kinematic law, as above
                 options[3] = 1.0
             kinematic_law_again(p, x, ref_a, acc, kin_a, options)
+        if fallback and aofc_fallback:  # the observer's disturbance estimate, as Eq. 44 uses it
+            kin_a = aofc_disturbance(p, s, kin_a)
         aofc_law(p, s, x, kin_a, at(p, P.fa_aofc_surface_gain), value(p, P.fa_aofc_rho0),
                  value(p, P.fa_aofc_boundary_layer), at(p, P.fa_aofc_adaptation_rate),
                  at(p, P.fa_aofc_leakage), flag(p, P.fa_aofc_model_compensation),

@@ -99,6 +99,8 @@ PEFC_PARAMS, PEFC_STATE, PEFC_DIAG = controller_layouts(
               "(Ts / lead_memory; 0: no memory)"),
         Field("fa_aofc_lag_lookahead", 1, "fallback AOFC: m, line-of-sight lookahead of the heading reference "
               "while the lateral thrust lags (0: off)"),
+        Field("fa_aofc_disturbance", 1, "fallback AOFC: share of the observer's D_hat subtracted from the "
+              "acceleration demand (0: off)"),
     ),
     state=(
         Field("y_hat", 3, "observer's Y_hat (Eq. 21)", default=0.0),
