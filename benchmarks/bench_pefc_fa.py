@@ -111,6 +111,7 @@ ABLATION = (
     ("lead without memory (before the fifteenth session)", {"fault_aware.fallback_aofc_lead_memory": 0.0}),
     # the lag's line of sight (docs/pefc_fa.md, "The lag's line of sight", sixteenth session)
     ("lag's line of sight off (before the sixteenth session)", {"fault_aware.fallback_aofc_lag_lookahead": 0.0}),
+    ("AOFC fallback's disturbance compensation (on)", {"fault_aware.fallback_aofc_disturbance": 1.0}),
     # on the fallback before the eighth session: the AOFC fallback (docs/pefc_fa.md, "The AOFC
     # fallback", sixth session) and the capability fallback ("The capability fallback", seventh)
     ("previous fallback + AOFC's law", {**_PREVIOUS_FALLBACK, "fault_aware.fallback_law": "aofc"}),
