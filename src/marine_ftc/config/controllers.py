@@ -439,9 +439,9 @@ class FaultAwareConfig(BaseModel):
         description="m, > 0: while the identified lateral thrust acts behind the centre in the direction of "
         "travel (a lateral lead at or below -fallback_aofc_lead[0], in full from -fallback_aofc_lead[1]; e.g. "
         "only the rear thrusters left), a fallback running AOFC's law turns its heading reference towards the "
-        "path by atan(cross-track error / this) (line-of-sight guidance): a sway push from behind turns the bow "
-        "away, so travel, steered by the heading, is what brings the vehicle back sideways (docs/pefc_fa.md, "
-        "\"The lag's line of sight\"); 0: off")
+        "reference position by atan(the position error across the reference heading / this) (line-of-sight "
+        "guidance): a sway push from behind turns the bow away, so travel, steered by the heading, is what "
+        "brings the vehicle back sideways (docs/pefc_fa.md, \"The lag's line of sight\"); 0: off")
     fallback_aofc_disturbance: float = Field(
         default=0.0, ge=0, le=1,
         description="> 0: a fallback running AOFC's law also subtracts this share of the observer's lumped "
