@@ -759,8 +759,8 @@ def test_the_capability_fallback_starts_on_the_identified_loss_and_ends_after_re
     # the error, ends once the thrusters are back, and they are used again. The lag's line of
     # sight is off: with it, AOFC's law has the vehicle back on the path (peak 1.0 m, not 2.2 m)
     # before the thrusters return, and the identification, seeing only small commands, re-learns
-    # them only once the reference next turns (the fallback ends ~115 s;
-    # tests/test_lag_line_of_sight.py)
+    # them only once the reference next turns (the fallback ends ~115 s; docs/pefc_fa.md, "The
+    # lag's line of sight")
     fa = "controller.pefc_fa.fault_aware."
 
     def run(**over):
