@@ -427,6 +427,15 @@ def lead_memory(p, s):
 
 
 @njit(cache=True)
+def lead_ramp(p, lead):
+    """0 up to a lead of ``fa_aofc_lead[0]``, rising linearly to 1 at ``fa_aofc_lead[1]``: how
+    far the lateral lead (or, negated, the lag) has gone; :func:`lead_yaw_scale` and
+    :func:`lag_line_of_sight` act in that proportion."""
+    lo_hi = view(p, P.fa_aofc_lead)
+    return min(max((lead - lo_hi[0]) / (lo_hi[1] - lo_hi[0]), 0.0), 1.0)
+
+
+@njit(cache=True)
 def lag_line_of_sight(p, s, x, ref):
     """The lag's line of sight (``fa_aofc_lag_lookahead`` > 0): while the identified lateral
     thrust acts behind the centre (:func:`lateral_lead` at or below ``-fa_aofc_lead[0]``, in
@@ -439,9 +448,7 @@ def lag_line_of_sight(p, s, x, ref):
     lookahead = value(p, P.fa_aofc_lag_lookahead)
     if lookahead <= 0.0:
         return False
-    lo_hi = view(p, P.fa_aofc_lead)
-    lag = -lateral_lead(p, s, x[3])  # 0 below fa_aofc_lead_speed: no travel to steer
-    share = min(max((lag - lo_hi[0]) / (lo_hi[1] - lo_hi[0]), 0.0), 1.0)
+    share = lead_ramp(p, -lateral_lead(p, s, x[3]))  # no lead below fa_aofc_lead_speed: no travel
     if share <= 0.0:
         return False
     across = -math.sin(ref[2]) * (x[0] - ref[0]) + math.cos(ref[2]) * (x[1] - ref[1])
@@ -475,9 +482,7 @@ def lead_yaw_scale(p, s, u, e3):
     share = value(p, P.fa_aofc_lead_yaw)
     if share >= 1.0:
         return 1.0
-    lo_hi = view(p, P.fa_aofc_lead)
-    lead = lateral_lead(p, s, u)
-    give = min(max((lead - lo_hi[0]) / (lo_hi[1] - lo_hi[0]), 0.0), 1.0)
+    give = lead_ramp(p, lateral_lead(p, s, u))
     h = value(p, P.fa_aofc_lead_heading)
     stiff = min(max(2.0 * abs(e3) / h - 1.0, 0.0), 1.0)
     return 1.0 - (1.0 - share) * give * (1.0 - stiff)

@@ -110,9 +110,12 @@ def pefc_step(p, s, t, x, ref, cmd, diag):
         aofc_cmd = np.zeros(n)
         kin_a = kin
         own = flag(p, P.fa_aofc_without_preview) and ref.shape[0] >= 18  # on the reference itself
-        ref_a = ref[9:18].copy() if own else ref[0:9].copy()
-        # only rear lateral thrust left: the heading steers the vehicle back (line of sight)
-        steered = fallback and aofc_fallback and lag_line_of_sight(p, s, x, ref_a)
+        ref_a = ref[9:18] if own else ref[0:9]
+        steered = False
+        if fallback and aofc_fallback and value(p, P.fa_aofc_lag_lookahead) > 0.0:
+            # only rear lateral thrust left: the heading steers the vehicle back (line of sight)
+            ref_a = ref_a.copy()
+            steered = lag_line_of_sight(p, s, x, ref_a)
         if own or steered:
             kin_a = np.zeros(KIN_SIZE)
             options = view(p, HP.kinematic_options).copy()
