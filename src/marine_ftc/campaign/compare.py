@@ -150,24 +150,33 @@ def regressions_of(df: pd.DataFrame, camp: Campaign) -> list[dict]:
     return compare_runs(df, camp)["regressions"]
 
 
-def scenario_file(run: int) -> str:
-    """Where a run's scenario is written, relative to the campaign directory."""
+def _safe(controller: str) -> str:
+    return "".join(ch if ch.isalnum() or ch in "-_" else "-" for ch in controller)
+
+
+def scenario_file(run: int, camp: Campaign | None = None, controller: str | None = None) -> str:
+    """Where a run's scenario is written, relative to the campaign directory: one file per run,
+    shared by every controller without keys of its own; a controller with ``set`` keys gets its
+    own file (``run-NNNNNN-<label>.toml``), which carries them."""
+    if camp is not None and controller is not None and camp.controller(controller).set:
+        return f"regressions/run-{run:06d}-{_safe(controller)}.toml"
     return f"regressions/run-{run:06d}.toml"
 
 
 def reproduce_command(out: str | Path, camp: Campaign, run: int, controller: str) -> str:
     """The ``marine-ftc run`` command that redoes the row of (run, controller)."""
     spec = camp.controller(controller)
-    cmd = f"marine-ftc run {Path(out) / scenario_file(run)} --controller {spec.name}"
+    cmd = f"marine-ftc run {Path(out) / scenario_file(run, camp, controller)} --controller {spec.name}"
     if spec.variant:
         cmd += f" --variant {spec.variant}"
-    safe = "".join(ch if ch.isalnum() or ch in "-_" else "-" for ch in controller)
-    return cmd + f" --out out/{camp.name}-run-{run:06d}-{safe}"
+    return cmd + f" --out out/{camp.name}-run-{run:06d}-{_safe(controller)}"
 
 
 def write_regression_scenarios(out: str | Path, camp: Campaign, regressions: list[dict]) -> None:
-    """Write the scenario of every regression's run (its first losing controller set) and add
-    ``scenario`` and ``reproduce`` (one command per losing controller) to each entry."""
+    """Write the scenario of every regression's run for its losing controllers (one file per
+    run, set for the first of them; one of its own for each with ``set`` keys) and add
+    ``scenario`` (the first losing controller's file), ``scenarios`` (controller -> file) and
+    ``reproduce`` (one command per losing controller) to each entry."""
     out = Path(out)
     if not regressions:
         return
@@ -175,14 +184,18 @@ def write_regression_scenarios(out: str | Path, camp: Campaign, regressions: lis
     (out / "regressions").mkdir(parents=True, exist_ok=True)
     for reg in regressions:
         run, lost = reg["run"], reg["lost"]
-        path = out / scenario_file(run)
-        if not path.exists():
-            data, _ = plan.scenario_dict(run, lost[0])
-            sc = validate_scenario(data)
-            sc = sc.model_copy(update={"name": f"{camp.name}-run-{run:06d}",
-                                       "description": f"run {run} of campaign '{camp.name}'"})
-            path.write_text(to_toml(sc))
-        reg["scenario"] = scenario_file(run)
+        files = {k: scenario_file(run, camp, k) for k in lost}
+        for k, name in files.items():
+            path = out / name
+            if not path.exists():
+                data, _ = plan.scenario_dict(run, k)
+                sc = validate_scenario(data)
+                own = f" with the keys of controller '{k}'" if camp.controller(k).set else ""
+                sc = sc.model_copy(update={"name": f"{camp.name}-run-{run:06d}",
+                                           "description": f"run {run} of campaign '{camp.name}'{own}"})
+                path.write_text(to_toml(sc))
+        reg["scenario"] = files[lost[0]]
+        reg["scenarios"] = files
         reg["reproduce"] = {k: reproduce_command(out, camp, run, k) for k in lost}
 
 

@@ -199,6 +199,17 @@ class CampaignPlan:
 
     def scenario_dict(self, run: int, controller: str) -> tuple[dict, dict]:
         """The modified base dict of a pair (not yet validated) and its row columns."""
+        data, row = self._draw_dict(run)
+        spec = self.campaign.controller(controller)
+        data["controller"]["name"] = spec.name
+        data["controller"]["variant"] = spec.variant
+        for path, v in spec.set.items():  # this controller's own keys
+            set_path(data, path, copy.deepcopy(v))
+        return data, row
+
+    def _draw_dict(self, run: int) -> tuple[dict, dict]:
+        """The base dict with run ``run``'s fixed, gridded and drawn values, before any
+        controller's own (its name, variant and ``set``), and its row columns."""
         values, faults, row = self.parameters(run)
         data = copy.deepcopy(self.base)
         for path, v in self.campaign.fixed.items():
@@ -209,9 +220,6 @@ class CampaignPlan:
             data["faults"] = (
                 data["faults"] if self.campaign.faults.keep_base_faults else []
             ) + faults
-        spec = self.campaign.controller(controller)
-        data["controller"]["name"] = spec.name
-        data["controller"]["variant"] = spec.variant
         return data, row
 
     def scenario(self, run: int, controller: str):
@@ -254,7 +262,8 @@ class CampaignPlan:
             + [(f"grid.{p}", p) for p in camp.grid]
             + [(f"draws[{j}].path", d.path) for j, d in enumerate(camp.draws)]
         )
-        for label, path in labels:
+        own = [(f"controllers[{j}].set.{p}", p) for j, c in enumerate(camp.controllers) for p in c.set]
+        for label, path in labels + own:
             try:
                 _locate(self.base, parse_path(path))
             except KeyError as exc:
@@ -266,7 +275,7 @@ class CampaignPlan:
             if ":" in c.name and missing[j] is not None:
                 raise ConfigError(f"controllers[{j}]", missing[j])
         for g in range(min(camp.n_grid, 256)):
-            data, _ = self.scenario_dict(g, camp.controllers[0].key)
+            data, _ = self._draw_dict(g)
             where = f"grid point {g}" if camp.grid else "run 0"
             if camp.faults is not None:
                 dur = float(data["simulation"]["duration"])
@@ -281,9 +290,12 @@ class CampaignPlan:
                 # a name not (yet) registered is reported by check_controllers; its scenario is
                 # checked with the base's controller, so the draws are checked all the same
                 ctrl = (c.name, c.variant) if missing[j] is None else (base_ctrl["name"], base_ctrl["variant"])
-                data["controller"].update(name=ctrl[0], variant=ctrl[1])
+                mine = copy.deepcopy(data) if c.set else data
+                for path, v in c.set.items():
+                    set_path(mine, path, copy.deepcopy(v))
+                mine["controller"].update(name=ctrl[0], variant=ctrl[1])
                 try:
-                    validate_scenario(data)
+                    validate_scenario(mine)
                 except ConfigError as exc:
                     problems[j] = exc
             if problems:
@@ -302,7 +314,8 @@ def _invalid_scenario(where: str, problems: dict[int, ConfigError], camp: Campai
     depends = exc.field.split(".")[0].split("[")[0] == "controller" or any(
         k not in problems or problems[k].lines != exc.lines for k in range(len(camp.controllers))
     )
-    src = _source_of(exc.field, labels)
+    own = [(f"controllers[{j}].set.{p}", p) for p in camp.controllers[j].set]
+    src = _source_of(exc.field, own + labels)
     suffix = ""
     if depends:
         src = src or f"controllers[{j}]"

@@ -106,6 +106,14 @@ def prepare_directory(
                 f"{', '.join(diff) or 'identity'}); only runs, controllers and "
                 "survival_threshold may change on resume",
             )
+        stored = {c.key: c for c in old.controllers}
+        for j, c in enumerate(camp.controllers):
+            if c.key in stored and stored[c.key] != c:
+                raise ConfigError(
+                    f"controllers[{j}]",
+                    f"'{c.key}' is stored in {out} with another name, variant or set; its rows "
+                    "there were made by that one (give this one another label)",
+                )
     store.create()
     store.save_campaign(camp)
     return store, camp, notes

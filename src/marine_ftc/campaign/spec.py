@@ -49,7 +49,8 @@ EXAMPLE: str = EXAMPLES["paper-monte-carlo"]
 
 
 class ControllerSpec(BaseModel):
-    """One controller to compare: a registered name, an optional variant and a label."""
+    """One controller to compare: a registered name, an optional variant, a label and keys set
+    for its runs only (``set``: a variant of a controller's gains, compared on the same draws)."""
 
     model_config = _cfg
     name: str = Field(description="one of `marine-ftc controllers`")
@@ -59,6 +60,17 @@ class ControllerSpec(BaseModel):
     label: str | None = Field(
         default=None, description="name in the results (default: name or name:variant)"
     )
+    set: dict[str, Any] = Field(
+        default_factory=dict,
+        description="dotted path -> value set in this controller's runs only, after [fixed], the "
+        "grid and the draws (e.g. a gain of its own section: a variant compared run by run with the "
+        "others); a controller listed twice needs a label",
+    )
+
+    @field_validator("set", mode="before")
+    @classmethod
+    def _set_paths(cls, v):
+        return {current_path(k): x for k, x in _flatten(v).items()} if isinstance(v, dict) else v
 
     @property
     def key(self) -> str:
@@ -379,6 +391,25 @@ class Campaign(BaseModel):
             if path in seen:
                 raise _FieldError(label, f"is also set by {seen[path]}")
             seen[path] = label
+        for j, c in enumerate(self.controllers):
+            for path in c.set:
+                label = f"controllers[{j}].set.{path}"
+                try:
+                    tokens = parse_path(path)
+                except ValueError as exc:
+                    raise _FieldError(label, str(exc)) from None
+                if tokens[0] == "controller" and len(tokens) == 2 and tokens[1] in ("name", "variant"):
+                    raise _FieldError(label, "is set by the controller's own name and variant")
+                if tokens == ["simulation", "seed"] and self.vary_noise_seed:
+                    raise _FieldError(label, "is drawn per run (vary_noise_seed = true): the controllers "
+                                             "of a campaign see the same noise")
+                if tokens[0] == "faults" and self.faults is not None:
+                    raise _FieldError(label, "the [faults] draws are the same for every controller")
+                other = next((seen[p] for p in seen
+                              if p == path or any(p.startswith(path + s) or path.startswith(p + s)
+                                                  for s in ".[")), None)
+                if other is not None:
+                    raise _FieldError(label, f"is also set by {other} (for every controller)")
         return self
 
     @property

@@ -1,0 +1,129 @@
+"""A controller's own keys in a campaign (``controllers = [{name, label, set}]``): a variant of a
+controller's gains runs on the same draws as the others, so that survival, paired medians and
+regressions compare it run by run (docs/campaigns.md, "Variants of a controller")."""
+
+import tomllib
+
+import pytest
+from typer.testing import CliRunner
+
+from marine_ftc.campaign import run_campaign
+from marine_ftc.campaign.compare import reproduce_command, write_regression_scenarios
+from marine_ftc.campaign.load import validate_campaign
+from marine_ftc.campaign.plan import CampaignPlan
+from marine_ftc.campaign.worker import warm_up_kernels
+from marine_ftc.cli import app
+from marine_ftc.errors import ConfigError
+from marine_ftc.scenario import load_scenario
+
+SOFT = "controller.pefc_fa.delta"  # PEFC-FA's force gains of Eq. 44 (N s/m, N s/m, N m s)
+
+CAMPAIGN = """
+name = "variants"
+base = "paper"
+seed = 5
+runs = {runs}
+controllers = ["pefc-fa", {{name = "pefc-fa", label = "pefc-fa-soft", set = {{"{soft}" = [500.0, 500.0, 2000.0]}}}}]
+survival_threshold = 0.5
+[fixed]
+"simulation.duration" = 45.0
+"simulation.transient" = 10.0
+"""
+
+
+def _text(runs=2, soft=SOFT):
+    return CAMPAIGN.format(runs=runs, soft=soft)
+
+
+def _campaign(runs=2, **kw):
+    return validate_campaign(tomllib.loads(_text(runs, **kw)))
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _kernels():
+    warm_up_kernels()
+
+
+def test_the_keys_are_set_in_that_controllers_scenarios_only_on_the_same_draws():
+    plan = CampaignPlan(_campaign(runs=3))
+    for run in range(3):
+        plain, row = plan.scenario_dict(run, "pefc-fa")
+        soft, row_soft = plan.scenario_dict(run, "pefc-fa-soft")
+        assert soft["controller"]["pefc_fa"]["delta"] == [500.0, 500.0, 2000.0]
+        assert plain["controller"]["pefc_fa"]["delta"] != [500.0, 500.0, 2000.0]
+        assert row == row_soft  # the same draw: noise seed, faults, current
+        soft["controller"]["pefc_fa"]["delta"] = plain["controller"]["pefc_fa"]["delta"]
+        assert soft == plain  # nothing else differs
+        assert soft["controller"]["name"] == "pefc-fa"
+
+
+def test_a_campaign_runs_the_variant_and_its_rows_show_its_gains(tmp_path):
+    res = run_campaign(_campaign(runs=2), tmp_path / "out", workers=0, progress=False, report=True)
+    assert res.computed == 4 and res.errors == 0
+    df = res.table.set_index(["run", "controller"])
+    for run in range(2):
+        plain = df.loc[(run, "pefc-fa"), "rms_position_error_steady"]
+        soft = df.loc[(run, "pefc-fa-soft"), "rms_position_error_steady"]
+        # a quarter of the force gains or less: measured ~2-5x the steady error (2-10 mm)
+        assert soft > 1.5 * plain
+    summary = (tmp_path / "out" / "summary.md").read_text()
+    assert "pefc-fa-soft" in summary
+
+
+def test_a_regressions_scenario_file_carries_the_losing_variants_keys(tmp_path):
+    camp = _campaign(runs=2)
+    regs = [{"run": 1, "draw": 1, "class": "all", "lost": ["pefc-fa-soft", "pefc-fa"], "held": []}]
+    write_regression_scenarios(tmp_path, camp, regs)
+    files = regs[0]["scenarios"]
+    assert files == {"pefc-fa-soft": "regressions/run-000001-pefc-fa-soft.toml",
+                     "pefc-fa": "regressions/run-000001.toml"}
+    assert regs[0]["scenario"] == files["pefc-fa-soft"]
+    soft = load_scenario(tmp_path / files["pefc-fa-soft"])
+    plain = load_scenario(tmp_path / files["pefc-fa"])
+    assert tuple(soft.controller.pefc_fa.delta) == (500.0, 500.0, 2000.0)
+    assert tuple(plain.controller.pefc_fa.delta) != (500.0, 500.0, 2000.0)
+    assert f"{tmp_path}/{files['pefc-fa-soft']} --controller pefc-fa " in reproduce_command(
+        tmp_path, camp, 1, "pefc-fa-soft")
+    assert f"{tmp_path}/{files['pefc-fa']} --controller pefc-fa " in reproduce_command(tmp_path, camp, 1, "pefc-fa")
+
+
+@pytest.mark.parametrize(("soft", "field", "problem"), [
+    ("controller.name", "controllers[1].set.controller.name", "own name and variant"),
+    ("simulation.duration", "controllers[1].set.simulation.duration", "also set by fixed.simulation.duration"),
+    ("simulation.seed", "controllers[1].set.simulation.seed", "drawn per run"),
+    ("controller.pefc_fa.no_such_gain", "controllers[1].set.controller.pefc_fa.no_such_gain", ""),
+])
+def test_a_bad_key_of_a_controller_is_refused_before_any_run_naming_it(tmp_path, soft, field, problem):
+    f = tmp_path / "c.toml"
+    f.write_text(_text(soft=soft))
+    out = tmp_path / "out"
+    r = CliRunner().invoke(app, ["campaign", str(f), "--out", str(out), "--workers", "0", "--no-progress"])
+    assert r.exit_code == 2, r.output
+    assert field in r.output and problem in r.output, r.output
+    assert "Traceback" not in r.output
+    assert not list(out.glob("**/*.parquet"))
+    with pytest.raises(ConfigError):
+        _campaign(soft=soft)
+
+
+def test_a_value_the_scenario_refuses_is_reported_as_that_controllers_key(tmp_path):
+    f = tmp_path / "c.toml"
+    f.write_text(_text().replace("[500.0, 500.0, 2000.0]", "[-1.0, 500.0, 2000.0]"))
+    r = CliRunner().invoke(app, ["campaign", str(f), "--out", str(tmp_path / "out"), "--workers", "0",
+                                 "--no-progress"])
+    assert r.exit_code == 2, r.output
+    assert r.output.startswith(f"error: controllers[1].set.{SOFT}"), r.output
+
+
+def test_resume_refuses_a_label_whose_keys_changed(tmp_path):
+    f, out = tmp_path / "c.toml", tmp_path / "out"
+    f.write_text(_text(runs=1))
+    args = ["campaign", str(f), "--out", str(out), "--workers", "0", "--no-progress"]
+    assert CliRunner().invoke(app, args).exit_code == 0
+    f.write_text(_text(runs=1).replace("[500.0, 500.0, 2000.0]", "[600.0, 500.0, 2000.0]"))
+    r = CliRunner().invoke(app, [*args, "--resume"])
+    assert r.exit_code == 2 and "controllers[1]" in r.output and "another label" in r.output, r.output
+    # the same keys resume (nothing left to run)
+    f.write_text(_text(runs=1))
+    r = CliRunner().invoke(app, [*args, "--resume"])
+    assert r.exit_code == 0 and "0 runs computed, 2 already there" in r.output, r.output
