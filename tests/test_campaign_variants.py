@@ -89,8 +89,8 @@ def test_a_regressions_scenario_file_carries_the_losing_variants_keys(tmp_path):
 
 @pytest.mark.parametrize(("soft", "field", "problem"), [
     ("controller.name", "controllers[1].set.controller.name", "own name and variant"),
-    ("simulation.duration", "controllers[1].set.simulation.duration", "also set by fixed.simulation.duration"),
-    ("simulation.seed", "controllers[1].set.simulation.seed", "drawn per run"),
+    ("simulation.seed", "controllers[1].set.simulation.seed", "must be a key of [controller]"),
+    ("thrusters.theta_max", "controllers[1].set.thrusters.theta_max", "same vehicle"),
     ("controller.pefc_fa.no_such_gain", "controllers[1].set.controller.pefc_fa.no_such_gain", ""),
 ])
 def test_a_bad_key_of_a_controller_is_refused_before_any_run_naming_it(tmp_path, soft, field, problem):
@@ -104,6 +104,13 @@ def test_a_bad_key_of_a_controller_is_refused_before_any_run_naming_it(tmp_path,
     assert not list(out.glob("**/*.parquet"))
     with pytest.raises(ConfigError):
         _campaign(soft=soft)
+
+
+def test_a_key_fixed_for_every_run_is_not_also_a_controllers_own():
+    text = _text() + '"controller.pefc_fa" = {delta = [3000.0, 2500.0, 8000.0]}\n'
+    with pytest.raises(ConfigError, match=r"controllers\[1\]\.set\.controller\.pefc_fa\.delta: is also set "
+                                          r"by fixed\.controller\.pefc_fa\.delta"):
+        validate_campaign(tomllib.loads(text))
 
 
 def test_a_value_the_scenario_refuses_is_reported_as_that_controllers_key(tmp_path):
@@ -127,3 +134,24 @@ def test_resume_refuses_a_label_whose_keys_changed(tmp_path):
     f.write_text(_text(runs=1))
     r = CliRunner().invoke(app, [*args, "--resume"])
     assert r.exit_code == 0 and "0 runs computed, 2 already there" in r.output, r.output
+
+
+def test_the_ablation_example_turns_one_default_of_pefc_fa_each_on_random_faults_draws():
+    from marine_ftc.campaign import EXAMPLES
+    from marine_ftc.config.controllers import pefc_fa_defaults
+
+    r = CliRunner().invoke(app, ["campaign", "example", "pefc-fa-ablation"])
+    assert r.exit_code == 0 and r.output == EXAMPLES["pefc-fa-ablation"]
+    abl = validate_campaign(tomllib.loads(EXAMPLES["pefc-fa-ablation"]))
+    rf = validate_campaign(tomllib.loads(EXAMPLES["random-faults"]))
+    assert abl.identity() == rf.identity()  # the same draws: a random-faults directory resumes with it
+    variants = [c for c in abl.controllers if c.set]
+    assert len(variants) >= 12 and {c.name for c in variants} == {"pefc-fa"}
+    defaults = {"controller": {"pefc_fa": pefc_fa_defaults().model_dump(mode="json")}}
+    for c in variants:
+        assert len(c.set) == 1
+        (path, value), = c.set.items()
+        node = defaults
+        for part in path.split("."):
+            node = node[part]
+        assert node != value, f"{c.key}: {path} is already {value} in pefc-fa's defaults"

@@ -133,13 +133,15 @@ def example_cmd(
         typer.Argument(
             help="which example: paper-monte-carlo (the default: Monte Carlo over the paper's "
             "faults, PEFC/PFC/AOFC), random-faults (1-3 random faults per draw, each row "
-            "with its feasibility class: the campaign of `marine-ftc benchmark`) or "
-            "bluerov2-faults (random-faults carried to the BlueROV2 Heavy)"
+            "with its feasibility class: the campaign of `marine-ftc benchmark`), "
+            "bluerov2-faults (random-faults carried to the BlueROV2 Heavy) or pefc-fa-ablation "
+            "(PEFC-FA with each of its parts off in turn, on random-faults' draws)"
         ),
     ] = "paper-monte-carlo",
 ) -> None:
     """Print a commented example campaign: `campaign example` (paper-monte-carlo),
-    `campaign example random-faults` or `campaign example bluerov2-faults`."""
+    `campaign example random-faults`, `campaign example bluerov2-faults` or
+    `campaign example pefc-fa-ablation`."""
     from marine_ftc.campaign import EXAMPLES
     from marine_ftc.errors import ConfigError
 

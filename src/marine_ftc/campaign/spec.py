@@ -39,7 +39,7 @@ _cfg = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 #: the commented example campaigns (``marine-ftc campaign example [NAME]``), shipped as TOML files
 EXAMPLE_FILES = {"paper-monte-carlo": "example.toml", "random-faults": "random_faults.toml",
-                 "bluerov2-faults": "bluerov2_faults.toml"}
+                 "bluerov2-faults": "bluerov2_faults.toml", "pefc-fa-ablation": "pefc_fa_ablation.toml"}
 EXAMPLES: dict[str, str] = {
     name: resources.files(__package__).joinpath(f).read_text(encoding="utf-8")
     for name, f in EXAMPLE_FILES.items()
@@ -62,9 +62,9 @@ class ControllerSpec(BaseModel):
     )
     set: dict[str, Any] = Field(
         default_factory=dict,
-        description="dotted path -> value set in this controller's runs only, after [fixed], the "
-        "grid and the draws (e.g. a gain of its own section: a variant compared run by run with the "
-        "others); a controller listed twice needs a label",
+        description="dotted path under [controller] -> value, set in this controller's runs only, after "
+        "[fixed], the grid and the draws (e.g. a gain of its own section: a variant compared run by run "
+        "with the others); a controller listed twice needs a label",
     )
 
     @field_validator("set", mode="before")
@@ -398,13 +398,11 @@ class Campaign(BaseModel):
                     tokens = parse_path(path)
                 except ValueError as exc:
                     raise _FieldError(label, str(exc)) from None
-                if tokens[0] == "controller" and len(tokens) == 2 and tokens[1] in ("name", "variant"):
+                if tokens[0] != "controller":
+                    raise _FieldError(label, "must be a key of [controller]: every controller of a campaign "
+                                             "runs on the same vehicle, draws and noise")
+                if len(tokens) == 2 and tokens[1] in ("name", "variant"):
                     raise _FieldError(label, "is set by the controller's own name and variant")
-                if tokens == ["simulation", "seed"] and self.vary_noise_seed:
-                    raise _FieldError(label, "is drawn per run (vary_noise_seed = true): the controllers "
-                                             "of a campaign see the same noise")
-                if tokens[0] == "faults" and self.faults is not None:
-                    raise _FieldError(label, "the [faults] draws are the same for every controller")
                 other = next((seen[p] for p in seen
                               if p == path or any(p.startswith(path + s) or path.startswith(p + s)
                                                   for s in ".[")), None)
