@@ -134,6 +134,13 @@ def test_resume_refuses_a_label_whose_keys_changed(tmp_path):
     f.write_text(_text(runs=1))
     r = CliRunner().invoke(app, [*args, "--resume"])
     assert r.exit_code == 0 and "0 runs computed, 2 already there" in r.output, r.output
+    # dropped on one resume, the label cannot come back with other keys on the next
+    f.write_text(_text(runs=1).replace(', {name = "pefc-fa", label = "pefc-fa-soft", set = {"'
+                                       + SOFT + '" = [500.0, 500.0, 2000.0]}}', ""))
+    assert CliRunner().invoke(app, [*args, "--resume"]).exit_code == 0
+    f.write_text(_text(runs=1).replace("[500.0, 500.0, 2000.0]", "[600.0, 500.0, 2000.0]"))
+    r = CliRunner().invoke(app, [*args, "--resume"])
+    assert r.exit_code == 2 and "has rows in" in r.output and "another label" in r.output, r.output
 
 
 def test_the_ablation_example_turns_one_default_of_pefc_fa_each_on_random_faults_draws():

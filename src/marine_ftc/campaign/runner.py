@@ -107,12 +107,21 @@ def prepare_directory(
                 "survival_threshold may change on resume",
             )
         stored = {c.key: c for c in old.controllers}
+        made = ({k for _, k in store.done_keys()}
+                if any(c.label and c.key not in stored for c in camp.controllers) else set())
         for j, c in enumerate(camp.controllers):
             if c.key in stored and stored[c.key] != c:
                 raise ConfigError(
                     f"controllers[{j}]",
                     f"'{c.key}' is stored in {out} with another name, variant or set; its rows "
                     "there were made by that one (give this one another label)",
+                )
+            if c.label and c.key not in stored and c.key in made:
+                # a label dropped on an earlier resume: what its rows were made with is unknown
+                raise ConfigError(
+                    f"controllers[{j}]",
+                    f"'{c.key}' has rows in {out} but is not in its stored campaign, so the name, "
+                    "variant and set they were made with are unknown (give this one another label)",
                 )
     store.create()
     store.save_campaign(camp)
