@@ -64,7 +64,7 @@ def test_a_campaign_runs_the_variant_and_its_rows_show_its_gains(tmp_path):
     for run in range(2):
         plain = df.loc[(run, "pefc-fa"), "rms_position_error_steady"]
         soft = df.loc[(run, "pefc-fa-soft"), "rms_position_error_steady"]
-        # a quarter of the force gains or less: measured ~2-5x the steady error (2-10 mm)
+        # a sixth to a quarter of the force gains: measured 1.4-1.7 mm against 50-60 mm
         assert soft > 1.5 * plain
     summary = (tmp_path / "out" / "summary.md").read_text()
     assert "pefc-fa-soft" in summary
