@@ -9,6 +9,12 @@ from __future__ import annotations
 import re
 
 
+def overlaps(a: str, b: str) -> bool:
+    """Whether two dotted paths name the same value or one lies inside the other
+    (``'controller.pefc'`` and ``'controller.pefc.delta'``, ``'x'`` and ``'x[0]'``)."""
+    return a == b or any(a.startswith(b + c) or b.startswith(a + c) for c in ".[")
+
+
 def _flatten(d: dict, prefix: str = "") -> dict:
     """Nested tables -> dotted paths (``{'a': {'b': 1}}`` -> ``{'a.b': 1}``)."""
     out = {}

@@ -23,7 +23,7 @@ import itertools
 
 import numpy as np
 
-from marine_ftc.campaign.paths import _locate, parse_path, set_path
+from marine_ftc.campaign.paths import _locate, overlaps, parse_path, set_path
 from marine_ftc.campaign.spec import Campaign, resolve_base
 from marine_ftc.config.controllers import name_problem
 from marine_ftc.errors import ConfigError
@@ -203,8 +203,7 @@ class CampaignPlan:
         spec = self.campaign.controller(controller)
         data["controller"]["name"] = spec.name
         data["controller"]["variant"] = spec.variant
-        for path, v in spec.set.items():  # this controller's own keys
-            set_path(data, path, copy.deepcopy(v))
+        _set_own_keys(data, spec.set)
         return data, row
 
     def _draw_dict(self, run: int) -> tuple[dict, dict]:
@@ -291,8 +290,7 @@ class CampaignPlan:
                 # checked with the base's controller, so the draws are checked all the same
                 ctrl = (c.name, c.variant) if missing[j] is None else (base_ctrl["name"], base_ctrl["variant"])
                 mine = copy.deepcopy(data) if c.set else data
-                for path, v in c.set.items():
-                    set_path(mine, path, copy.deepcopy(v))
+                _set_own_keys(mine, c.set)
                 mine["controller"].update(name=ctrl[0], variant=ctrl[1])
                 try:
                     validate_scenario(mine)
@@ -300,6 +298,12 @@ class CampaignPlan:
                     problems[j] = exc
             if problems:
                 raise _invalid_scenario(where, problems, camp, labels)
+
+
+def _set_own_keys(data: dict, keys: dict) -> None:
+    """Apply a controller's own ``set`` keys to a scenario dict (in place)."""
+    for path, v in keys.items():
+        set_path(data, path, copy.deepcopy(v))
 
 
 def _invalid_scenario(where: str, problems: dict[int, ConfigError], camp: Campaign, labels) -> ConfigError:
@@ -327,9 +331,7 @@ def _invalid_scenario(where: str, problems: dict[int, ConfigError], camp: Campai
 def _source_of(field: str, labels) -> str | None:
     """The campaign key that sets scenario ``field`` (or a parent/child of it), if any."""
     for label, path in labels:
-        if field == path or any(
-            field.startswith(path + c) or path.startswith(field + c) for c in ".["
-        ):
+        if overlaps(field, path):
             return label
     return None
 

@@ -22,7 +22,7 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from marine_ftc.campaign.paths import _flatten, parse_path
+from marine_ftc.campaign.paths import _flatten, overlaps, parse_path
 from marine_ftc.config.controllers import current_path, name_problem
 from marine_ftc.config.scenario import Scenario
 from marine_ftc.errors import ConfigError
@@ -403,9 +403,7 @@ class Campaign(BaseModel):
                                              "runs on the same vehicle, draws and noise")
                 if len(tokens) == 2 and tokens[1] in ("name", "variant"):
                     raise _FieldError(label, "is set by the controller's own name and variant")
-                other = next((seen[p] for p in seen
-                              if p == path or any(p.startswith(path + s) or path.startswith(p + s)
-                                                  for s in ".[")), None)
+                other = next((seen[p] for p in seen if overlaps(p, path)), None)
                 if other is not None:
                     raise _FieldError(label, f"is also set by {other} (for every controller)")
         return self
