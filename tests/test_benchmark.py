@@ -200,6 +200,33 @@ def test_compare_regressions_and_pairs_on_a_hand_made_table():
     assert exc.value.field == "--reference"
 
 
+def test_against_counts_the_runs_each_controller_loses_and_holds_against_one():
+    camp = validate_campaign({**tomllib.loads(EXAMPLES[RANDOM_FAULTS]), "runs": 5,
+                              "controllers": ["pefc", "aofc", "baseline"]})
+    df = _table({"pefc": [True, False, True, False, True],
+                 "aofc": [True, True, False, False, False],
+                 "baseline": [False, True, True, False, False]},
+                ["feasible", "feasible", "infeasible", "infeasible", "infeasible"])
+    res = compare_runs(df, camp, reference="aofc", against="pefc")
+    assert "against" not in compare_runs(df, camp)  # only when asked
+    got = res["against"]
+    assert got["controller"] == "pefc"
+    assert got["classes"]["all"] == {"aofc": {"lost": [2, 4], "held": [1]},
+                                     "baseline": {"lost": [0, 4], "held": [1]}}
+    assert got["classes"]["feasible"] == {"aofc": {"lost": [], "held": [1]},
+                                          "baseline": {"lost": [0], "held": [1]}}
+    assert got["classes"]["infeasible"]["aofc"] == {"lost": [2, 4], "held": []}
+    # a class without a regression still has its rows (zero counts)
+    clean = _table({"pefc": [True, True], "aofc": [True, True]}, ["feasible", "infeasible"])
+    camp2 = validate_campaign({**tomllib.loads(EXAMPLES[RANDOM_FAULTS]), "runs": 2,
+                               "controllers": ["pefc", "aofc"]})
+    assert compare_runs(clean, camp2, against="aofc")["against"]["classes"] == {
+        c: {"pefc": {"lost": [], "held": []}} for c in ("all", "feasible", "infeasible")}
+    with pytest.raises(ConfigError) as exc:
+        compare_runs(df, camp, against="nope")
+    assert exc.value.field == "--against"
+
+
 def test_a_regression_is_written_as_the_scenario_of_its_run(tmp_path):
     camp = validate_campaign({**tomllib.loads(EXAMPLES[RANDOM_FAULTS]), "runs": 3,
                               "controllers": ["pefc", {"name": "pefc", "variant": "printed",
@@ -287,6 +314,15 @@ def test_compare_recheck_reports_what_the_copies_do(tmp_path):
     assert f"pefc {want['pefc']}/2" in r.output
     r = CliRunner().invoke(app, ["campaign", "compare", str(out), "--recheck", "-1"])
     assert r.exit_code == 2
+    # --against on the same table: pefc loses run 1, which aofc holds (in the table and the files)
+    r = CliRunner().invoke(app, ["campaign", "compare", str(out), "--against", "aofc"])
+    assert r.exit_code == 0, r.output
+    assert "lost, aofc holds" in r.output
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["against"]["classes"]["all"]["pefc"] == {"lost": [1], "held": []}
+    assert "## Against `aofc`" in (out / "summary.md").read_text()
+    r = CliRunner().invoke(app, ["campaign", "compare", str(out), "--against", "nope"])
+    assert r.exit_code == 2 and r.output.startswith("error: --against"), r.output
 
 
 # ----------------------------------------------------------------------------- benchmark

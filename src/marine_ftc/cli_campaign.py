@@ -157,6 +157,12 @@ def compare_cmd(
         str | None,
         typer.Option(help="controller the others are paired against (default: the first)"),
     ] = None,
+    against: Annotated[
+        str | None,
+        typer.Option(help="count, per controller and class, the runs it loses that this "
+                     "controller holds and the runs it holds that this one loses (an ablation "
+                     "read against the full controller)"),
+    ] = None,
     recheck: Annotated[
         int,
         typer.Option(min=0, help="run every regression again N times per controller it names, the "
@@ -190,12 +196,13 @@ def compare_cmd(
         df = store.consolidate()
         n_expected = camp.n_runs * len(camp.controllers)
         summary = summarize_compared(
-            df, camp, complete=len(df) >= n_expected, reference=reference
+            df, camp, complete=len(df) >= n_expected, reference=reference, against=against
         )
         write_regression_scenarios(directory, camp, summary["regressions"])
         if recheck:
             recheck_regressions(camp, summary["regressions"], recheck,
                                 workers=_cpu_count() if workers is None else workers)
+        if recheck or against:
             write_summary(directory, summary)
     except MarineFTCError as exc:
         fail(exc)

@@ -68,20 +68,29 @@ def _bounded(df: pd.DataFrame) -> pd.Series:
     return (err == "") & ~div
 
 
-def compare_runs(df: pd.DataFrame, camp: Campaign, reference: str | None = None) -> dict:
-    """The ``reference``, ``classes``, ``paired`` and ``regressions`` entries of the summary."""
+def _named(option: str, name: str, present: list[str]) -> None:
+    if name not in present:
+        raise ConfigError(
+            option,
+            f"'{name}' is not a controller of this campaign (its controllers: "
+            f"{', '.join(present) or 'none yet'})",
+        )
+
+
+def compare_runs(df: pd.DataFrame, camp: Campaign, reference: str | None = None,
+                 against: str | None = None) -> dict:
+    """The ``reference``, ``classes``, ``paired`` and ``regressions`` entries of the summary,
+    and with ``against`` the ``against`` entry (:func:`against_counts`)."""
     df = df.reset_index(drop=True)
     order = [c.key for c in camp.controllers]
     seen = list(df["controller"].unique()) if len(df) else []
     present = [k for k in order if k in seen] + [k for k in seen if k not in order]
     if reference is None:
         reference = present[0] if present else order[0]
-    elif reference not in present:
-        raise ConfigError(
-            "--reference",
-            f"'{reference}' is not a controller of this campaign (its controllers: "
-            f"{', '.join(present) or 'none yet'})",
-        )
+    else:
+        _named("--reference", reference, present)
+    if against is not None:
+        _named("--against", against, present)
     d = df.assign(_ok=survived(df, camp.survival_threshold).to_numpy(),
                   _bounded=_bounded(df).to_numpy(), _cls=run_classes(df).to_numpy())
     out: dict = {"reference": reference, "classes": {}, "paired": {}, "regressions": []}
@@ -129,19 +138,40 @@ def compare_runs(df: pd.DataFrame, camp: Campaign, reference: str | None = None)
                     "lost": lost,
                     "held": held,
                 })
+    if against is not None:
+        out["against"] = against_counts(out["regressions"], against, present,
+                                        _class_order(d["_cls"]))
+    return out
+
+
+def against_counts(regressions: list[dict], against: str, controllers: list[str],
+                   classes: list[str] = ()) -> dict:
+    """Per controller, the runs it loses while ``against`` holds them (``lost``) and the runs it
+    holds while ``against`` loses them (``held``), over all classes (``all``) and per class: the
+    columns of an ablation read against the full controller. From the regressions, so a run
+    counts where both were built (a run one of them has no row for is in neither list)."""
+    classes = _class_order([*classes, *(r["class"] for r in regressions)])
+    out: dict = {"controller": against, "classes": {}}
+    for c in [ALL, *[c for c in classes if c != ALL]]:
+        regs = [r for r in regressions if c == ALL or r["class"] == c]
+        out["classes"][c] = {
+            k: {"lost": [r["run"] for r in regs if k in r["lost"] and against in r["held"]],
+                "held": [r["run"] for r in regs if k in r["held"] and against in r["lost"]]}
+            for k in controllers if k != against
+        }
     return out
 
 
 def summarize_compared(df: pd.DataFrame, camp: Campaign, complete: bool = True,
-                       reference: str | None = None) -> dict:
+                       reference: str | None = None, against: str | None = None) -> dict:
     """The report's summary (:func:`~marine_ftc.campaign.report.summarize`) plus the
-    comparison: ``reference``, ``classes``, ``paired``, ``regressions``."""
+    comparison: ``reference``, ``classes``, ``paired``, ``regressions`` (and ``against``)."""
     summary = summarize(df, camp, complete=complete)
     keys = [c.key for c in camp.controllers]
     sel = df[df["controller"].isin(keys) & (df["run"] < camp.n_runs)] if len(df) else df
     summary["feasibility_definition"] = DEFINITION if "feasibility" in df else (
         "no feasibility column: one class, all")
-    summary.update(compare_runs(sel, camp, reference))
+    summary.update(compare_runs(sel, camp, reference, against))
     return summary
 
 
@@ -260,6 +290,19 @@ def regression_rows(summary: dict, limit: int | None = None) -> list[list[str]]:
     return rows
 
 
+def against_header(summary: dict) -> list[str]:
+    c = summary["against"]["controller"]
+    return ["class", "controller", f"lost, {c} holds", f"held, {c} loses", "runs lost / held"]
+
+
+def against_rows(summary: dict, limit: int = 12) -> list[list[str]]:
+    """One row per class (``all`` first) and controller: the two counts and the first runs."""
+    def runs(r: list[int]) -> str:
+        return (", ".join(map(str, r[:limit])) + (", ..." if len(r) > limit else "")) or "-"
+    return [[c, k, str(len(v["lost"])), str(len(v["held"])), f"{runs(v['lost'])} / {runs(v['held'])}"]
+            for c, per in summary["against"]["classes"].items() for k, v in per.items()]
+
+
 def compare_markdown(summary: dict, limit: int = 100) -> list[str]:
     """The per-class, paired and regression sections of summary.md."""
     if "classes" not in summary:
@@ -274,6 +317,12 @@ def compare_markdown(summary: dict, limit: int = 100) -> list[str]:
               "runs are bounded.", ""]
     rows = paired_rows(summary)
     lines += [*_md_table(PAIRED_HEADER, rows), ""] if rows else ["No other controller.", ""]
+    if "against" in summary:
+        c = summary["against"]["controller"]
+        lines += [f"## Against `{c}`", "",
+                  f"Per controller, the runs it loses that `{c}` holds and the runs it holds "
+                  f"that `{c}` loses (`compare --against {c}`).", "",
+                  *_md_table(against_header(summary), against_rows(summary)), ""]
     regs = summary.get("regressions", [])
     lines += ["## Regressions", "",
               f"Runs one controller loses while another holds: {len(regs)}."
@@ -315,6 +364,15 @@ def comparison_tables(summary: dict, limit: int = 30) -> list:
         for j, h in enumerate(PAIRED_HEADER):
             t.add_column(h, justify="left" if j < 2 else "right")
         for row in rows:
+            t.add_row(*row)
+        tables.append(t)
+    if "against" in summary:
+        c = summary["against"]["controller"]
+        t = Table(title=f"against {c}: runs each controller loses that {c} holds, and holds "
+                  f"that {c} loses")
+        for j, h in enumerate(against_header(summary)):
+            t.add_column(h, justify="right" if j in (2, 3) else "left", overflow="fold")
+        for row in against_rows(summary):
             t.add_row(*row)
         tables.append(t)
     regs = summary.get("regressions", [])
