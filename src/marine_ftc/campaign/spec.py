@@ -497,6 +497,8 @@ _LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.fallback_aofc_lead_m
 _LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.fallback_aofc_lag_lookahead" for c in ("pefc", "pefc_fa"))
 # the AOFC fallback's disturbance compensation (docs/pefc_fa.md, sixteenth session)
 _LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.fallback_aofc_disturbance" for c in ("pefc", "pefc_fa"))
+# the AOFC fallback's yaw first on saturation (docs/pefc_fa.md, eighteenth session)
+_LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.fallback_aofc_yaw_first" for c in ("pefc", "pefc_fa"))
 # the infeasibility start of the fallback (docs/pefc_fa.md, "The infeasibility start")
 _LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.{k}" for c in ("pefc", "pefc_fa")
                                for k in ("fallback_infeasible", "fallback_infeasible_time"))

@@ -449,6 +449,13 @@ class FaultAwareConfig(BaseModel):
         "its force demand is built on, as PEFC's Eq. 44 does: a stuck thrust, a lost effectiveness and the "
         "current are compensated, not only dominated by AOFC's robust term (docs/pefc_fa.md, \"The AOFC "
         "fallback's disturbance compensation\"); 0: AOFC's own law")
+    fallback_aofc_yaw_first: tuple[float, float] = Field(
+        default=(0.0, 0.0),
+        description="rad, [from, full]: while the heading error |e3| is past `from`, a fallback running AOFC's "
+        "law that saturates a thruster gives the yaw its share of the command first and scales its surge and sway "
+        "share down to what fits beside it (all of the way from `full` on), so a heading on its way to the "
+        "singular +-90 deg of Eqs. 5-6 is brought back before the position (docs/pefc_fa.md, \"Yaw first\"); "
+        "[0, 0]: off, the thrusters clipped one by one as in AOFC")
     fallback_aofc: AOFCConfig = Field(
         default_factory=AOFCConfig, description="AOFC's gains for fallback_law = aofc ([controller.aofc]'s defaults)")
     regression_filter: float = Field(
@@ -529,6 +536,10 @@ class PEFCConfig(_RenamedKeys):
         if not -1.0 <= lo < hi <= 1.0:
             out.append(("fault_aware.fallback_aofc_lead",
                         f"must be [from, full] with -1 <= from < full <= 1 (got [{lo}, {hi}])"))
+        lo, hi = self.fault_aware.fallback_aofc_yaw_first
+        if (lo, hi) != (0.0, 0.0) and not 0.0 <= lo < hi:
+            out.append(("fault_aware.fallback_aofc_yaw_first",
+                        f"must be [0, 0] (off) or [from, full] with 0 <= from < full (got [{lo}, {hi}])"))
         return out
 
 

@@ -309,6 +309,7 @@ RULES: dict[type[BaseModel], dict[str, Rule]] = {
         "fallback_aofc_lead_memory": ("s", "x s_t", lambda v, sc: v * sc.time),
         "fallback_aofc_lag_lookahead": ("m", "x s_t s_v", lambda v, sc: v * sc.length),
         "fallback_aofc_disturbance": _SAME,
+        "fallback_aofc_yaw_first": ("rad", "same", lambda v, sc: v),
         "fallback_aofc": _nested,
         "fallback_delta": ("N s/m (N m s yaw)", "x r_m / s_t",
                            lambda v, sc: _axes(v, [r / sc.time for r in sc.inertia])),

@@ -90,10 +90,39 @@ _S_SIGNATURE = AOFC_STATE.signature
 
 
 @njit(cache=True, inline="always")
+def _yaw_and_force(p, n, i, i_g_pinv, i_g, tau, kin, gain, nominal):
+    """Thruster ``i``'s command split into its yaw part (``G^+`` on ``tau_r``, the robust term on
+    ``s_r``) and its surge-sway part; ``nominal`` is its ``(G^+ tau_n)_i``."""
+    yaw_nominal = p[i_g_pinv + 3 * i + 2] * tau[2]
+    cy = yaw_nominal - gain * p[i_g + n * 2 + i] * kin[Kin.y_e + 2]
+    cf = nominal - yaw_nominal - gain * (p[i_g + i] * kin[Kin.y_e] + p[i_g + n + i] * kin[Kin.y_e + 1])
+    return cy, cf
+
+
+@njit(cache=True, inline="always")
+def yaw_first_scale(cy, cf, lim, lam):
+    """The largest share ``<= lam`` of the surge-sway part ``cf`` that keeps ``|cy + share cf|
+    <= lim`` beside the yaw part ``cy``; 0 when the yaw part alone saturates the thruster."""
+    if abs(cy) >= lim:
+        return 0.0
+    if cf > 0.0:
+        return min(lam, (lim - cy) / cf)
+    if cf < 0.0:
+        return min(lam, (-lim - cy) / cf)
+    return lam
+
+
+@njit(cache=True, inline="always")
 def aofc_law(p, s, x, kin, i_k_s, rho0, eps, i_rate, i_leak, model_compensation, i_kh, cmd, f, tau,
-             yaw_scale=1.0):
+             yaw_scale=1.0, yaw_first=0.0):
     """AOFC's law on the kinematic outputs ``kin``: fill ``cmd`` (n, saturated), ``f`` and
     ``tau`` (3, the nominal force); adapt the gains ``s[i_kh:i_kh + 4]`` over the sample.
+
+    ``yaw_first`` (0 to 1; 0 in AOFC itself: each thruster clipped on its own) is PEFC-FA's
+    ``fault_aware.fallback_aofc_yaw_first``: the command is split into its yaw part (the yaw
+    column of ``G^+`` times ``tau_r`` and the robust term on ``s_r``) and its surge-sway part,
+    and the latter is scaled by the largest ``lam`` in ``[1 - yaw_first, 1]`` with which no
+    thruster saturates (:func:`yaw_first_scale`), the rest clipped.
 
     The gains are read at the offsets given (``i_k_s``: K, ``i_rate``: gamma, ``i_leak``:
     sigma), so that AOFC's kernel and PEFC-FA's AOFC fallback (``fault_aware.fallback_law``)
@@ -143,12 +172,24 @@ def aofc_law(p, s, x, kin, i_k_s, rho0, eps, i_rate, i_leak, model_compensation,
     phi3 = math.sqrt(phi3 / tm2)
     kappa = s[i_kh] * phi0 + s[i_kh + 1] * phi1 + s[i_kh + 2] * phi2 + s[i_kh + 3] * phi3
     gain = kappa / (rho0 * (s_norm + eps))
-    for i in range(n):
-        r = 0.0
-        for a in range(3):
-            r += p[i_g + n * a + i] * kin[Kin.y_e + a]
-        lim = p[i_theta_max + i]
-        cmd[i] = min(max(cmd[i] - gain * r, -lim), lim)
+    if yaw_first > 0.0:
+        # cmd holds G^+ tau_n: the largest share of its surge-sway part that fits beside the yaw
+        lam = 1.0
+        for i in range(n):
+            cy, cf = _yaw_and_force(p, n, i, i_g_pinv, i_g, tau, kin, gain, cmd[i])
+            lam = yaw_first_scale(cy, cf, p[i_theta_max + i], lam)
+        lam = max(lam, 1.0 - yaw_first)
+        for i in range(n):
+            cy, cf = _yaw_and_force(p, n, i, i_g_pinv, i_g, tau, kin, gain, cmd[i])
+            lim = p[i_theta_max + i]
+            cmd[i] = min(max(cy + lam * cf, -lim), lim)
+    else:
+        for i in range(n):
+            r = 0.0
+            for a in range(3):
+                r += p[i_g + n * a + i] * kin[Kin.y_e + a]
+            lim = p[i_theta_max + i]
+            cmd[i] = min(max(cmd[i] - gain * r, -lim), lim)
     # sigma-modified adaptive laws, Euler over the sample (gamma sigma Ts < 1 is checked)
     for j in range(N_REGRESSORS):
         ph = phi0 if j == 0 else (phi1 if j == 1 else (phi2 if j == 2 else phi3))

@@ -486,3 +486,14 @@ def lead_yaw_scale(p, s, u, e3):
     h = value(p, P.fa_aofc_lead_heading)
     stiff = min(max(2.0 * abs(e3) / h - 1.0, 0.0), 1.0)
     return 1.0 - (1.0 - share) * give * (1.0 - stiff)
+
+
+@njit(cache=True)
+def yaw_first_share(p, e3):
+    """The AOFC fallback's yaw-first share (``fa_aofc_yaw_first`` = [from, full] rad, [0, 0]:
+    off): 0 up to ``|e3|`` = from, rising linearly to 1 at full."""
+    lo_hi = view(p, P.fa_aofc_yaw_first)
+    lo, hi = lo_hi[0], lo_hi[1]
+    if hi <= 0.0:
+        return 0.0
+    return min(max((abs(e3) - lo) / (hi - lo), 0.0), 1.0)

@@ -42,6 +42,7 @@ from marine_ftc.controllers.pefc.fault_aware_stages import (
     lead_memory,
     lead_yaw_scale,
     update_every_sample,
+    yaw_first_share,
 )
 from marine_ftc.controllers.pefc.layout import PEFC_DIAG, PEFC_PARAMS, PEFC_STATE
 from marine_ftc.controllers.pefc.stages import (
@@ -128,7 +129,8 @@ def pefc_step(p, s, t, x, ref, cmd, diag):
                  value(p, P.fa_aofc_boundary_layer), at(p, P.fa_aofc_adaptation_rate),
                  at(p, P.fa_aofc_leakage), flag(p, P.fa_aofc_model_compensation),
                  at(s, S.aofc_k_hat), aofc_cmd, np.zeros(3), np.zeros(3),
-                 lead_yaw_scale(p, s, x[3], kin_a[Kin.e + 2]))  # softer yaw while the lateral thrust leads
+                 lead_yaw_scale(p, s, x[3], kin_a[Kin.e + 2]),  # softer yaw while the lateral thrust leads
+                 yaw_first_share(p, kin_a[Kin.e + 2]) if fallback and aofc_fallback else 0.0)
     if fallback and aofc_fallback:  # its command, realised exactly through P^-1 (Eq. 15)
         alloc_status = 3
         theta_max = view(p, HP.theta_max)

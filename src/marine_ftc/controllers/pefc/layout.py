@@ -101,6 +101,8 @@ PEFC_PARAMS, PEFC_STATE, PEFC_DIAG = controller_layouts(
               "while the lateral thrust lags (0: off)"),
         Field("fa_aofc_disturbance", 1, "fallback AOFC: share of the observer's D_hat subtracted from the "
               "acceleration demand (0: off)"),
+        Field("fa_aofc_yaw_first", 2, "fallback AOFC: rad, |e3| from which the yaw goes first on saturation, "
+              "and from which in full ([0, 0]: off)"),
     ),
     state=(
         Field("y_hat", 3, "observer's Y_hat (Eq. 21)", default=0.0),
