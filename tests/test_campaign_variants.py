@@ -2,6 +2,7 @@
 controller's gains runs on the same draws as the others, so that survival, paired medians and
 regressions compare it run by run (docs/campaigns.md, "Variants of a controller")."""
 
+import json
 import tomllib
 
 import pytest
@@ -141,6 +142,29 @@ def test_resume_refuses_a_label_whose_keys_changed(tmp_path):
     f.write_text(_text(runs=1).replace("[500.0, 500.0, 2000.0]", "[600.0, 500.0, 2000.0]"))
     r = CliRunner().invoke(app, [*args, "--resume"])
     assert r.exit_code == 2 and "has rows in" in r.output and "another label" in r.output, r.output
+
+
+def test_a_variant_may_set_on_resume_a_key_added_to_the_scenario_after_the_campaign_began(tmp_path):
+    # a directory made before a key existed: its stored base lacks it (here removed by hand)
+    f, out = tmp_path / "c.toml", tmp_path / "out"
+    one = _text(runs=1).replace(', {name = "pefc-fa", label = "pefc-fa-soft", set = {"'
+                                + SOFT + '" = [500.0, 500.0, 2000.0]}}', "")
+    f.write_text(one)
+    args = ["campaign", str(f), "--out", str(out), "--workers", "0", "--no-progress"]
+    assert CliRunner().invoke(app, args).exit_code == 0
+    stored = json.loads((out / "campaign.json").read_text())
+    new = "fallback_aofc_yaw_first"
+    for c in ("pefc", "pefc_fa"):
+        del stored["base"]["controller"][c]["fault_aware"][new]
+    (out / "campaign.json").write_text(json.dumps(stored))
+    path = f"controller.pefc_fa.fault_aware.{new}"
+    f.write_text(one.replace('controllers = ["pefc-fa"]', 'controllers = ["pefc-fa", {name = "pefc-fa", '
+                             f'label = "yaw-first", set = {{"{path}" = [0.1, 0.3]}}}}]'))
+    r = CliRunner().invoke(app, [*args, "--resume"])
+    assert r.exit_code == 0 and "1 runs computed, 1 already there" in r.output, r.output
+    assert "base scenario has changed" not in r.output  # a key at its default is no change
+    base = json.loads((out / "campaign.json").read_text())["base"]["controller"]["pefc_fa"]
+    assert base["fault_aware"][new] == [0.0, 0.0]  # the stored base, completed with the default
 
 
 def test_the_ablation_example_turns_one_default_of_pefc_fa_each_on_random_faults_draws():

@@ -4,6 +4,7 @@ not yet stored on an executor, stores each chunk as it completes and writes the 
 
 from __future__ import annotations
 
+import copy
 import json
 import time
 from collections.abc import Callable
@@ -29,7 +30,7 @@ from marine_ftc.campaign.executors import (
 from marine_ftc.campaign.plan import CampaignPlan, campaign_spec
 from marine_ftc.campaign.plots import write_plots
 from marine_ftc.campaign.report import _json_value
-from marine_ftc.campaign.spec import Campaign, check_controllers
+from marine_ftc.campaign.spec import Campaign, check_controllers, resolve_base
 from marine_ftc.campaign.store import RunStore
 from marine_ftc.errors import ConfigError
 
@@ -65,6 +66,28 @@ def _changed_keys(a, b, prefix: str = "") -> list[str]:
     return [] if a == b else [prefix]
 
 
+def _completed_base(stored):
+    """A stored base scenario with the keys added to the scenario since it was stored, at their
+    defaults (what every run of it is validated to anyway): a variant may then set such a key
+    on resume, and the key does not count as a change of the base."""
+    if not isinstance(stored, dict):
+        return stored
+    try:
+        full = resolve_base(stored)
+    except ConfigError:
+        return stored  # the plan's check reports it
+
+    def fill(node: dict, ref: dict) -> dict:
+        for k, v in ref.items():
+            if k not in node:
+                node[k] = v
+            elif isinstance(node[k], dict) and isinstance(v, dict):
+                fill(node[k], v)
+        return node
+
+    return fill(copy.deepcopy(stored), full)
+
+
 def prepare_directory(
     camp: Campaign, out: Path, resume: bool
 ) -> tuple[RunStore, Campaign, list[str]]:
@@ -86,14 +109,16 @@ def prepare_directory(
             old = store.load_campaign()
         except Exception as exc:
             raise ConfigError("--resume", f"cannot read {store.campaign_file}: {exc}") from None
-        if old.base != camp.base:
-            changed = _changed_keys(old.base, camp.base)
+        base = _completed_base(old.base)
+        if base != camp.base:
+            changed = _changed_keys(base, camp.base)
             more = ", ..." if len(changed) > 4 else ""
             notes.append(
                 f"the base scenario has changed since this campaign started "
                 f"({', '.join(changed[:4])}{more}); continuing with the stored one"
             )
-            camp = camp.model_copy(update={"base": old.base})
+            camp = camp.model_copy(update={"base": base})
+            CampaignPlan(camp).check()  # the controllers' keys and draws on the stored base
         if old.identity() != camp.identity():
             diff = [
                 k
