@@ -112,6 +112,8 @@ ABLATION = (
     # the lag's line of sight (docs/pefc_fa.md, "The lag's line of sight", sixteenth session)
     ("lag's line of sight off (before the sixteenth session)", {"fault_aware.fallback_aofc_lag_lookahead": 0.0}),
     ("AOFC fallback's disturbance compensation (on)", {"fault_aware.fallback_aofc_disturbance": 1.0}),
+    # yaw first in the AOFC fallback's saturation (docs/pefc_fa.md, "Yaw first", eighteenth session)
+    ("AOFC fallback's yaw first from 0.1-0.3 rad (on)", {"fault_aware.fallback_aofc_yaw_first": [0.1, 0.3]}),
     # on the fallback before the eighth session: the AOFC fallback (docs/pefc_fa.md, "The AOFC
     # fallback", sixth session) and the capability fallback ("The capability fallback", seventh)
     ("previous fallback + AOFC's law", {**_PREVIOUS_FALLBACK, "fault_aware.fallback_law": "aofc"}),
