@@ -227,6 +227,21 @@ def test_against_counts_the_runs_each_controller_loses_and_holds_against_one():
     assert exc.value.field == "--against"
 
 
+def test_the_classes_say_how_far_the_lost_runs_went():
+    camp = validate_campaign({**tomllib.loads(EXAMPLES[RANDOM_FAULTS]), "runs": 4,
+                              "controllers": ["pefc", "aofc"]})
+    df = _table({"pefc": [False, False, False, True], "aofc": [True, True, True, True]},
+                ["infeasible"] * 4)
+    pefc = df.controller == "pefc"
+    df.loc[pefc & (df.run == 0), "rms_position_error_steady"] = 7.0  # >= 10 x 0.5 m
+    df.loc[pefc & (df.run == 1), "rms_position_error_steady"] = 4.9  # lost, not far
+    df.loc[pefc & (df.run == 2), "diverged"] = True  # not bounded: far, and out of the median
+    cls = compare_runs(df, camp)["classes"]["infeasible"]
+    assert cls["pefc"]["lost_far"] == 2
+    assert cls["pefc"]["lost_median"] == pytest.approx((7.0 + 4.9) / 2)
+    assert cls["aofc"]["lost_far"] == 0 and cls["aofc"]["lost_median"] is None
+
+
 def test_a_regression_is_written_as_the_scenario_of_its_run(tmp_path):
     camp = validate_campaign({**tomllib.loads(EXAMPLES[RANDOM_FAULTS]), "runs": 3,
                               "controllers": ["pefc", {"name": "pefc", "variant": "printed",

@@ -47,6 +47,9 @@ PAIRED = (
 )
 #: the class of every run of a campaign without a ``feasibility`` column
 ALL = "all"
+#: a run is lost far when its steady RMS position error is at least this many survival
+#: thresholds (5 m at 0.5 m), or it did not stay bounded
+FAR = 10.0
 
 
 def run_classes(df: pd.DataFrame) -> pd.Series:
@@ -77,6 +80,17 @@ def _named(option: str, name: str, present: list[str]) -> None:
         )
 
 
+def _losses(g: pd.DataFrame, threshold: float) -> dict:
+    """How far the lost runs of ``g`` went: ``lost_far``, the runs lost by at least
+    :data:`FAR` thresholds or not bounded, and ``lost_median``, the median steady RMS position
+    error of the lost runs that stayed bounded (None without one)."""
+    lost = g[~g["_ok"]]
+    err = (lost.loc[lost["_bounded"], "rms_position_error_steady"].astype(float).dropna()
+           if "rms_position_error_steady" in lost else pd.Series(dtype=float))
+    return {"lost_far": int((~lost["_bounded"]).sum() + (err >= FAR * threshold).sum()),
+            "lost_median": float(np.median(err)) if len(err) else None}
+
+
 def compare_runs(df: pd.DataFrame, camp: Campaign, reference: str | None = None,
                  against: str | None = None) -> dict:
     """The ``reference``, ``classes``, ``paired`` and ``regressions`` entries of the summary,
@@ -98,7 +112,7 @@ def compare_runs(df: pd.DataFrame, camp: Campaign, reference: str | None = None,
     ref = by_ctrl.get(reference)
     for c in _class_order(d["_cls"]):
         out["classes"][c] = {
-            k: _survival(g["_ok"]) for k in present
+            k: {**_survival(g["_ok"]), **_losses(g, camp.survival_threshold)} for k in present
             if len(g := by_ctrl[k][by_ctrl[k]["_cls"] == c])
         }
         entry = {}
@@ -238,13 +252,18 @@ def _rate(s: dict | None) -> str:
 
 def class_rows(summary: dict) -> list[list[str]]:
     return [
-        [c, k, _rate(s)]
+        [c, k, _rate(s), str(s["lost_far"]) if "lost_far" in s else "-",
+         fmt_number(s.get("lost_median"))]
         for c, per in summary.get("classes", {}).items()
         for k, s in per.items()
     ]
 
 
-CLASS_HEADER = ["class", "controller", "survival [95% CI] (survived/runs)"]
+#: what the two columns of the lost runs say (summary.md, and the table's caption)
+LOSSES_NOTE = (f"How far the lost runs went: lost far counts those lost by at least {FAR:g} survival "
+               "thresholds or not bounded; the median is over the lost runs that stayed bounded.")
+CLASS_HEADER = ["class", "controller", "survival [95% CI] (survived/runs)",
+                f"lost far (>= {FAR:g}x threshold)", "lost: median RMS pos. (m)"]
 PAIRED_HEADER = ["class", "controller", "pairs", *[short for _, short in PAIRED]]
 
 
@@ -310,7 +329,7 @@ def compare_markdown(summary: dict, limit: int = 100) -> list[str]:
     lines = ["## Survival by feasibility class", ""]
     if summary.get("feasibility_definition"):
         lines += [summary["feasibility_definition"] + ".", ""]
-    lines += [*_md_table(CLASS_HEADER, class_rows(summary)), ""]
+    lines += [LOSSES_NOTE, "", *_md_table(CLASS_HEADER, class_rows(summary)), ""]
     ref = summary.get("reference")
     lines += [f"## Paired against `{ref}`", "",
               f"Median over runs of (controller / {ref}), same run index; pairs where both "
@@ -350,7 +369,8 @@ def comparison_tables(summary: dict, limit: int = 30) -> list:
     tables = [compare_table(summary)]
     if "classes" not in summary:
         return tables
-    t = Table(title="survival by feasibility class", caption=summary.get("feasibility_definition"))
+    caption = ". ".join(x for x in (summary.get("feasibility_definition"), LOSSES_NOTE) if x)
+    t = Table(title="survival by feasibility class", caption=caption)
     for j, h in enumerate(CLASS_HEADER):
         t.add_column(h, justify="left" if j < 2 else "right")
     for row in class_rows(summary):
