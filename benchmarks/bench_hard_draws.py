@@ -33,7 +33,7 @@ eighth session ("The escape") add ``--set fault_aware.fallback_capability=0 --se
 held copies in all, per draw, and the draws never held. Tuning draws only: the held-out seeds
 (2, 3, 5, 7, 9, 13, 17, 19, 23, 29, 31, 37, 41, 43, 47, 53, 59, 61, 67, 71, 73, 79, 83, 89, 97, 101,
 103, 107, 109, 113, 127, 131, 137, 139, 149, 151, 157, 163, 167, 173, 179, 181, 191, 193, 197,
-199, 211, 223, 227, 229, 233, 239, 241, 251, 257, 263, 269, 271, 277, 281, 283, 293) are not among them;
+199, 211, 223, 227, 229, 233, 239, 241, 251, 257, 263, 269, 271, 277, 281, 283, 293, 307) are not among them;
 the next held-out report needs a seed not yet run (docs/pefc_fa.md, "Yaw first").
 
 ``--set-path controller.kinematic.law=\"rotation\"`` sets a key outside the controller's section
