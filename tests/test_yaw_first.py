@@ -40,7 +40,7 @@ def test_the_scale_is_the_largest_share_that_fits_as_a_linear_program_finds(part
     lp = linprog([-1.0], A_ub=np.concatenate([cf, -cf])[:, None],
                  b_ub=np.concatenate([LIM - cy, LIM + cy]), bounds=[(0.0, 1.0)], method="highs")
     assert lp.status == 0
-    assert lam == pytest.approx(lp.x[0], abs=1e-9)
+    assert lam == pytest.approx(lp.x[0], abs=1e-7)  # HiGHS's feasibility tolerance
     assert np.all(np.abs(cy + lam * cf) <= LIM * (1 + 1e-12))
 
 
