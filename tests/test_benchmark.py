@@ -19,6 +19,7 @@ from marine_ftc.benchmark import (
     RANDOM_FAULTS,
     SUITE_IDENTITIES,
     SUITE_VERSION,
+    part_entry,
     run_benchmark,
     suite_campaigns,
 )
@@ -242,6 +243,27 @@ def test_the_classes_say_how_far_the_lost_runs_went():
     assert cls["aofc"]["lost_far"] == 0 and cls["aofc"]["lost_median"] is None
 
 
+def test_the_scorecard_says_how_far_the_lost_runs_went_as_compare_does():
+    camp = validate_campaign({**tomllib.loads(EXAMPLES[RANDOM_FAULTS]), "runs": 5,
+                              "controllers": ["pefc", "aofc"]})
+    df = _table({"pefc": [False, False, False, True, False], "aofc": [True] * 5},
+                ["infeasible"] * 4 + ["feasible"])
+    pefc = df.controller == "pefc"
+    df.loc[pefc & (df.run == 0), "rms_position_error_steady"] = 7.0
+    df.loc[pefc & (df.run == 1), "rms_position_error_steady"] = 4.9
+    df.loc[pefc & (df.run == 2), "diverged"] = True
+    df["wall_time_s"] = 0.1
+    bounds = pd.DataFrame({"run": range(5), "strict_applied": 50.0})
+    e = part_entry(df[pefc], bounds, camp.survival_threshold)
+    cls = compare_runs(df, camp)["classes"]
+    for c in ("feasible", "infeasible"):
+        assert e["losses_by_class"][c] == {k: cls[c]["pefc"][k] for k in ("lost_far", "lost_median")}
+    assert e["losses_by_class"]["infeasible"] == {"lost_far": 2, "lost_median": pytest.approx(5.95)}
+    assert e["losses_by_class"]["feasible"] == {"lost_far": 0, "lost_median": 2.0}
+    assert e["losses"] == {"lost_far": 2, "lost_median": pytest.approx(4.9)}  # 7.0, 4.9, 2.0
+    assert part_entry(df[~pefc], bounds, 0.5)["losses"] == {"lost_far": 0, "lost_median": None}
+
+
 def test_a_regression_is_written_as_the_scenario_of_its_run(tmp_path):
     camp = validate_campaign({**tomllib.loads(EXAMPLES[RANDOM_FAULTS]), "runs": 3,
                               "controllers": ["pefc", {"name": "pefc", "variant": "printed",
@@ -358,6 +380,7 @@ def test_benchmark_end_to_end_numbers_are_the_rows_and_rerun_resumes(tmp_path):
     assert card["suite_version"] == SUITE_VERSION and card["duration_override"] == 8.0
     assert list(card["controllers"]) == ["pefc", "aofc", "baseline"]
     assert "Not the suite" in md and "| baseline |" in md
+    assert "## How far the lost random-fault runs went" in md
     page = (out / "report.html").read_text()  # self-contained: the card's tables, one figure
     assert page.count("<img") == 1 and "data:image/png;base64," in page and "<script" not in page
     assert "baseline" in page and card["digest"] in page
@@ -372,6 +395,9 @@ def test_benchmark_end_to_end_numbers_are_the_rows_and_rerun_resumes(tmp_path):
         assert e[RANDOM_FAULTS]["survival"]["survived"] == int(ok.sum())
         for cls, s in e[RANDOM_FAULTS]["survival_by_class"].items():
             assert s["runs"] == int((d.feasibility == cls).sum())
+        bounded = (d.error == "") & ~d.diverged
+        far = ~ok & (~bounded | (d.rms_position_error_steady >= 5.0))
+        assert e[RANDOM_FAULTS]["losses"]["lost_far"] == int(far.sum())
         b = d[(d.error == "") & ~d.diverged].merge(bounds, on="run")
         assert e[RANDOM_FAULTS]["median_applied_over_strict_bound"] == pytest.approx(
             float((b.thrust_applied_total / b.strict_applied).median()))

@@ -40,7 +40,7 @@ from marine_ftc.campaign import (
     wilson_interval,
     write_report,
 )
-from marine_ftc.campaign.compare import run_classes
+from marine_ftc.campaign.compare import FAR, loss_figures, run_classes
 from marine_ftc.campaign.feasibility import DEFINITION as FEASIBILITY_DEFINITION
 from marine_ftc.campaign.store import _atomic_parquet, _atomic_text
 from marine_ftc.controllers import controller_names
@@ -293,10 +293,15 @@ def part_entry(d: pd.DataFrame, b: pd.DataFrame, threshold: float) -> dict:
     ok = survived(d, threshold)
     cls = run_classes(d)
     ok_b = _bounded(d)
+    rms = d.get("rms_position_error_steady")
     e: dict = {
         "runs": len(d),
         "survival": _survival(ok),
         "survival_by_class": {c: _survival(ok[cls == c]) for c in sorted(set(cls))},
+        "losses": loss_figures(ok, ok_b, rms, threshold),
+        "losses_by_class": {c: loss_figures(ok[cls == c], ok_b[cls == c],
+                                            None if rms is None else rms[cls == c], threshold)
+                            for c in sorted(set(cls))},
         "diverged": int(d["diverged"].astype(bool).sum()),
         "errors": int((d["error"] != "").sum()),
         "bounded": int(ok_b.sum()),
@@ -384,6 +389,10 @@ def _ok(s: dict) -> str:
     return "-" if not s or s["runs"] == 0 else ("yes" if s["survived"] == s["runs"] else "no")
 
 
+def _far(s: dict | None) -> str:
+    return "-" if not s else f"{s['lost_far']} / {fmt_number(s['lost_median'])}"
+
+
 def _table(header, rows) -> list[str]:
     out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     return out + ["| " + " | ".join(r) + " |" for r in rows]
@@ -416,6 +425,17 @@ def scorecard_markdown(card: dict) -> str:
         rows.append([k, _ok(e["paper"]["survival"]), _ok(e["paper-slow-contact"]["survival"]),
                      *[_pct(e[rf]["survival_by_class"].get(c)) for c in classes],
                      _pct(e[rf]["survival"])])
+    lines += [*_table(header, rows), ""]
+    lines += ["## How far the lost random-fault runs went", "",
+              f"Lost far: lost by at least {FAR:g} survival thresholds "
+              f"({FAR * card['survival_threshold_m']:g} m) or not bounded. Median: the steady "
+              "RMS position error of the lost runs that stayed bounded (m). Two controllers "
+              "that survive the same draws can differ in how far the vehicles they lose go.", ""]
+    header = ["controller", *[f"{c}: lost far / median (m)" for c in classes],
+              "all: lost far / median (m)"]
+
+    rows = [[k, *[_far(e[rf].get("losses_by_class", {}).get(c)) for c in classes],
+             _far(e[rf].get("losses"))] for k, e in ctrls.items()]
     lines += [*_table(header, rows), ""]
     lines += ["## Thrust against the strict lower bound", "",
               "Applied thrust (N s) / `lower_bound(scenario).strict_applied` (the least thrust "

@@ -80,15 +80,22 @@ def _named(option: str, name: str, present: list[str]) -> None:
         )
 
 
-def _losses(g: pd.DataFrame, threshold: float) -> dict:
-    """How far the lost runs of ``g`` went: ``lost_far``, the runs lost by at least
+def loss_figures(ok: pd.Series, bounded: pd.Series, rms: pd.Series | None,
+                 threshold: float) -> dict:
+    """How far the lost runs went (``ok`` False): ``lost_far``, the runs lost by at least
     :data:`FAR` thresholds or not bounded, and ``lost_median``, the median steady RMS position
-    error of the lost runs that stayed bounded (None without one)."""
-    lost = g[~g["_ok"]]
-    err = (lost.loc[lost["_bounded"], "rms_position_error_steady"].astype(float).dropna()
-           if "rms_position_error_steady" in lost else pd.Series(dtype=float))
-    return {"lost_far": int((~lost["_bounded"]).sum() + (err >= FAR * threshold).sum()),
+    error ``rms`` of the lost runs that stayed bounded (None without one)."""
+    ok, bounded = ok.astype(bool).to_numpy(), bounded.astype(bool).to_numpy()
+    lost = ~ok
+    err = (rms.astype(float).to_numpy()[lost & bounded] if rms is not None
+           else np.empty(0))
+    err = err[~np.isnan(err)]
+    return {"lost_far": int((lost & ~bounded).sum() + (err >= FAR * threshold).sum()),
             "lost_median": float(np.median(err)) if len(err) else None}
+
+
+def _losses(g: pd.DataFrame, threshold: float) -> dict:
+    return loss_figures(g["_ok"], g["_bounded"], g.get("rms_position_error_steady"), threshold)
 
 
 def compare_runs(df: pd.DataFrame, camp: Campaign, reference: str | None = None,
