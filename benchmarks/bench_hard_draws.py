@@ -14,13 +14,15 @@ and 0.1 mrad (:func:`marine_ftc.campaign.recheck.perturbed_scenario`, the copies
 compare --recheck``); survival as in a campaign (bounded, steady RMS position < 0.5 m).
 
 ``--set fault_aware.forgetting=0.99`` (repeatable; dotted key under the controller's section,
-JSON value) measures a variant, on top of today's defaults. The fifteenth session's defaults
-are ``--set fault_aware.fallback_aofc_lag_lookahead=0`` (docs/pefc_fa.md, "The lag's line of
+JSON value) measures a variant, on top of today's defaults. The sixteenth to eighteenth sessions'
+defaults are ``--set fault_aware.fallback_aofc_without_preview=true`` (docs/pefc_fa.md, "The AOFC
+fallback on the preview again"); the fifteenth session's add ``--set
+fault_aware.fallback_aofc_lag_lookahead=0`` (docs/pefc_fa.md, "The lag's line of
 sight"); the fourteenth session's add ``--set fault_aware.fallback_aofc_lead_memory=0``
 (docs/pefc_fa.md, "The lead's memory");
-the thirteenth session's add ``--set fault_aware.fallback_aofc_escape_transient=true --set
-fault_aware.fallback_aofc_without_preview=false`` (docs/pefc_fa.md, "The start transient's
-law", "The AOFC fallback's reference"); the twelfth session's add ``--set
+the thirteenth session's add ``--set fault_aware.fallback_aofc_escape_transient=true`` and
+drop ``fallback_aofc_without_preview=true`` (their fallback ran on the preview, as today's;
+docs/pefc_fa.md, "The start transient's law", "The AOFC fallback's reference"); the twelfth session's add ``--set
 fault_aware.fallback_infeasible=1`` ("The infeasibility start");
 the tenth and eleventh sessions' add ``--set fault_aware.fallback_aofc_lead_yaw=1`` ("The
 lateral lead"); the ninth session's

@@ -105,8 +105,8 @@ ABLATION = (
     # the start transient's law (docs/pefc_fa.md, "The start transient's law", fourteenth session)
     ("start-transient fallback on the pefc law (before the fourteenth session)",
      {"fault_aware.fallback_aofc_escape_transient": True}),
-    ("AOFC fallback on the preview (before the fourteenth session)",
-     {"fault_aware.fallback_aofc_without_preview": False}),
+    ("AOFC fallback on the reference itself (fourteenth to eighteenth sessions)",
+     {"fault_aware.fallback_aofc_without_preview": True}),
     # the lead's memory (docs/pefc_fa.md, "The lead's memory", fifteenth session)
     ("lead without memory (before the fifteenth session)", {"fault_aware.fallback_aofc_lead_memory": 0.0}),
     # the lag's line of sight (docs/pefc_fa.md, "The lag's line of sight", sixteenth session)

@@ -1019,7 +1019,8 @@ def test_with_an_escape_a_fallback_of_the_start_transient_runs_the_pefc_law():
                                       aofc)
 
 
-@pytest.mark.parametrize("escape", [{"fallback_aofc_escape": 2.0, "fallback_aofc_lead_memory": 0.0},
+@pytest.mark.parametrize("escape", [{"fallback_aofc_escape": 2.0, "fallback_aofc_lead_memory": 0.0,
+                                     "fallback_aofc_without_preview": True},
                                     {"fallback_aofc_escape_rate": 1.0}])
 def test_the_escape_keeps_the_lagging_bluerov2_that_an_aofc_fallback_loses(escape):
     # docs/pefc_fa.md, "The escape from an AOFC fallback": with model error, sensors and the
@@ -1029,7 +1030,10 @@ def test_the_escape_keeps_the_lagging_bluerov2_that_an_aofc_fallback_loses(escap
     # escape hands over in time on today's defaults; the position escape (2 x the thresholds)
     # only while the lead reads the sample's identification, whose misreadings of these healthy
     # thrusters soften the yaw now and then (with the lead's 4 s memory, or the lead off, it is
-    # lost: docs/pefc_fa.md, "The lead's memory")
+    # lost: docs/pefc_fa.md, "The lead's memory"), and only with the fallback's AOFC law on the
+    # reference itself (the eighteenth session's default; on the preview, today's, the position
+    # escape comes too late and the run is lost, ~10 m: docs/pefc_fa.md, "The AOFC fallback on
+    # the preview again"); the rate escape holds it either way
     assert _bluerov2_realism("all", 0, **_fa(**_K20)) > 2.0
     assert _bluerov2_realism("all", 0, **_fa(**{**_K20, **escape})) < 0.35
 

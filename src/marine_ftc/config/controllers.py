@@ -601,7 +601,7 @@ def pefc_fa_defaults() -> PEFCConfig:
                                      fallback_aofc_escape_rate=1.0, fallback_capability_end=0.4,
                                      latch_excitation_window=2.0, fallback_aofc_lead_yaw=0.25,
                                      fallback_infeasible=0.5, fallback_aofc_escape_transient=False,
-                                     fallback_aofc_without_preview=True, fallback_aofc_lead_memory=4.0,
+                                     fallback_aofc_without_preview=False, fallback_aofc_lead_memory=4.0,
                                      fallback_aofc_lag_lookahead=5.0))
 
 
