@@ -22,8 +22,8 @@ sight"); the fourteenth session's add ``--set fault_aware.fallback_aofc_lead_mem
 (docs/pefc_fa.md, "The lead's memory");
 the thirteenth session's add ``--set fault_aware.fallback_aofc_escape_transient=true`` and
 drop ``fallback_aofc_without_preview=true`` (their fallback ran on the preview, as today's;
-docs/pefc_fa.md, "The start transient's law", "The AOFC fallback's reference"); the twelfth session's add ``--set
-fault_aware.fallback_infeasible=1`` ("The infeasibility start");
+docs/pefc_fa.md, "The start transient's law", "The AOFC fallback's reference"); the twelfth
+session's add ``--set fault_aware.fallback_infeasible=1`` ("The infeasibility start");
 the tenth and eleventh sessions' add ``--set fault_aware.fallback_aofc_lead_yaw=1`` ("The
 lateral lead"); the ninth session's
 (docs/pefc_fa.md, "The capability fallback's end level") are ``--set
