@@ -436,8 +436,8 @@ def scorecard_markdown(card: dict) -> str:
               "that survive the same draws can differ in how far the vehicles they lose go.", ""]
     header = ["controller", *[f"{c}: lost far / median (m)" for c in classes],
               "all: lost far / median (m)"]
-    rows = [[k, *[_far(e[rf].get("losses_by_class", {}).get(c)) for c in classes],
-             _far(e[rf].get("losses"))] for k, e in ctrls.items()]
+    rows = [[k, *[_far(e[rf]["losses_by_class"].get(c)) for c in classes], _far(e[rf]["losses"])]
+            for k, e in ctrls.items()]
     lines += [*_table(header, rows), ""]
     lines += ["## Thrust against the strict lower bound", "",
               "Applied thrust (N s) / `lower_bound(scenario).strict_applied` (the least thrust "

@@ -576,9 +576,9 @@ def pefc_fa_defaults() -> PEFCConfig:
     (the allocation carries the faults), a quarter of the paper's surge and sway delta and half
     its yaw delta, the trigger's absolute threshold 0.5, a 0.05 s compensation filter and an
     infeasible demand met in its own direction, and a fallback that also starts on the identified
-    capability (0.2) and runs AOFC's law on AOFC's gains and on the reference itself, also in the
-    start transient (docs/pefc_fa.md, "The start transient's law", "The AOFC fallback's
-    reference"), handed over to the pefc law when the yaw rate rings (1 rad/s;
+    capability (0.2) and runs AOFC's law on AOFC's gains and on the same reference preview as the
+    rest of the controller, also in the start transient (docs/pefc_fa.md, "The start transient's
+    law", "The AOFC fallback on the preview again"), handed over to the pefc law when the yaw rate rings (1 rad/s;
     docs/pefc_fa.md, "The escape"), and
     ends only once three thrusters are back at 0.4, its AOFC law's yaw softer while the lateral
     thrust leads (docs/pefc_fa.md, "The lateral lead"), a lead that remembers a thruster's
