@@ -21,9 +21,9 @@ S = PEFC_STATE.Index
 REAR = [0.0, 0.0, 1.0, 1.0]  # paper's T3 and T4 act behind the centre (lead -1 going ahead)
 
 
-def _packed(zeta, lookahead=5.0):
+def _packed(zeta, lookahead=5.0, **fa):
     """pefc-fa's packed arrays with the lead read from ``zeta`` (no memory) and the lookahead."""
-    p, s = packed_pefc_fa(fallback_aofc_lead_memory=0.0, fallback_aofc_lag_lookahead=lookahead)
+    p, s = packed_pefc_fa(fallback_aofc_lead_memory=0.0, fallback_aofc_lag_lookahead=lookahead, **fa)
     i = field_start(s, S.rls_theta)
     s[i:i + 4] = zeta
     return p, s
@@ -68,6 +68,33 @@ def test_the_turned_heading_always_carries_the_vehicle_back_across_the_reference
     assert abs(turn) == pytest.approx(math.atan(abs(across) / lookahead), abs=1e-12)
     if abs(across) > 1e-9:  # surge at the turned heading: u sin(turn) across, against the offset
         assert u * math.sin(turn) * across < 0.0
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(-math.pi, math.pi), st.floats(-30.0, 30.0), st.floats(-30.0, 30.0),
+       st.booleans(), st.floats(1.0, 10.0), st.floats(0.05, 1.5))
+def test_a_turn_limit_caps_the_turn_and_keeps_it_towards_the_path(psi_d, dn, de, astern, lookahead, limit):
+    u = -1.0 if astern else 1.0
+    p, s = _packed([1.0, 1.0, 0.0, 0.0] if astern else REAR, lookahead, fallback_aofc_lag_turn_max=limit)
+    ref = _row(psi_d)
+    lag_line_of_sight(p, s, _x(dn, de, psi_d, u), ref)
+    across = -math.sin(psi_d) * dn + math.cos(psi_d) * de
+    turn = ref[2] - psi_d
+    assert abs(turn) == pytest.approx(min(math.atan(abs(across) / lookahead), limit), abs=1e-12)
+    assert abs(turn) <= limit + 1e-15  # far off the heading reference stays this far from the path's
+    if abs(across) > 1e-9:
+        assert u * math.sin(turn) * across < 0.0
+
+
+def test_without_a_turn_limit_a_far_offset_turns_the_reference_nearly_across_the_path():
+    p, s = _packed(REAR, 3.0)  # the key at 0: no limit
+    ref = _row()
+    lag_line_of_sight(p, s, _x(0.0, 60.0), ref)
+    assert ref[2] == pytest.approx(-math.atan(20.0))  # 87 deg: next to psi = -90 deg, Eqs. 5-6's singularity
+    p, s = _packed(REAR, 3.0, fallback_aofc_lag_turn_max=0.3)
+    ref = _row()
+    lag_line_of_sight(p, s, _x(0.0, 60.0), ref)
+    assert ref[2] == pytest.approx(-0.3)
 
 
 def test_no_turn_without_a_lag_without_travel_or_without_the_key():
@@ -133,6 +160,11 @@ def test_a_healthy_run_never_turns_the_heading_reference_bit_for_bit():
 @pytest.mark.parametrize("bad", [-1.0, "far"])
 def test_a_bad_lookahead_is_refused_by_check_and_run_alike(tmp_path, bad):
     assert_fault_aware_key_refused(tmp_path, "fallback_aofc_lag_lookahead", bad)
+
+
+@pytest.mark.parametrize("bad", [-0.1, 1.6, "wide"])
+def test_a_bad_turn_limit_is_refused_by_check_and_run_alike(tmp_path, bad):
+    assert_fault_aware_key_refused(tmp_path, "fallback_aofc_lag_turn_max", bad)
 
 
 def test_pefc_fa_looks_5_m_ahead_and_the_key_defaults_to_off_elsewhere():

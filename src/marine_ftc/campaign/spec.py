@@ -495,6 +495,7 @@ _LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.{k}" for c in ("pefc
 _LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.fallback_aofc_lead_memory" for c in ("pefc", "pefc_fa"))
 # the lag's line of sight (docs/pefc_fa.md, sixteenth session)
 _LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.fallback_aofc_lag_lookahead" for c in ("pefc", "pefc_fa"))
+_LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.fallback_aofc_lag_turn_max" for c in ("pefc", "pefc_fa"))
 # the AOFC fallback's disturbance compensation (docs/pefc_fa.md, sixteenth session)
 _LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.fallback_aofc_disturbance" for c in ("pefc", "pefc_fa"))
 # the AOFC fallback's yaw first on saturation (docs/pefc_fa.md, eighteenth session)

@@ -442,6 +442,11 @@ class FaultAwareConfig(BaseModel):
         "reference position by atan(the position error across the reference heading / this) (line-of-sight "
         "guidance): a sway push from behind turns the bow away, so travel, steered by the heading, is what "
         "brings the vehicle back sideways (docs/pefc_fa.md, \"The lag's line of sight\"); 0: off")
+    fallback_aofc_lag_turn_max: float = Field(
+        default=0.0, ge=0, lt=1.5707963267948966,
+        description="rad, > 0: with fallback_aofc_lag_lookahead, the line of sight turns the heading reference "
+        "by at most this much, so that a large offset (atan -> 90 deg) cannot steer the vehicle towards the "
+        "singular psi = +-90 deg of Eqs. 5-6 (docs/pefc_fa.md, \"The line of sight's turn limit\"); 0: no limit")
     fallback_aofc_disturbance: float = Field(
         default=0.0, ge=0, le=1,
         description="> 0: a fallback running AOFC's law also subtracts this share of the observer's lumped "

@@ -308,6 +308,7 @@ RULES: dict[type[BaseModel], dict[str, Rule]] = {
         "fallback_aofc_lead_speed": ("m/s", "x s_v", lambda v, sc: v * sc.speed),
         "fallback_aofc_lead_memory": ("s", "x s_t", lambda v, sc: v * sc.time),
         "fallback_aofc_lag_lookahead": ("m", "x s_t s_v", lambda v, sc: v * sc.length),
+        "fallback_aofc_lag_turn_max": ("rad", "same", lambda v, sc: v),
         "fallback_aofc_disturbance": _SAME,
         "fallback_aofc_yaw_first": ("rad", "same", lambda v, sc: v),
         "fallback_aofc": _nested,

@@ -103,6 +103,7 @@ def _fault_aware_values(fa: FaultAwareConfig, ts: float) -> dict[str, object]:
         "fa_aofc_lead_heading": fa.fallback_aofc_lead_heading, "fa_aofc_lead_speed": fa.fallback_aofc_lead_speed,
         "fa_aofc_lead_decay": ts / fa.fallback_aofc_lead_memory if fa.fallback_aofc_lead_memory > 0 else 0.0,
         "fa_aofc_lag_lookahead": fa.fallback_aofc_lag_lookahead,
+        "fa_aofc_lag_turn_max": fa.fallback_aofc_lag_turn_max,
         "fa_aofc_disturbance": fa.fallback_aofc_disturbance,
         "fa_aofc_yaw_first": fa.fallback_aofc_yaw_first,
     }

@@ -441,7 +441,9 @@ def lag_line_of_sight(p, s, x, ref):
     thrust acts behind the centre (:func:`lateral_lead` at or below ``-fa_aofc_lead[0]``, in
     full from ``-fa_aofc_lead[1]``), turn the heading reference ``ref[2]`` of the reference row
     ``ref`` (9, in place) towards it by ``atan(e_lat / lookahead)``, ``e_lat`` the position
-    error across the reference heading, against the direction of travel's sign. A sway push from
+    error across the reference heading, against the direction of travel's sign, and by at most
+    ``fa_aofc_lag_turn_max`` (> 0; 0: no limit): far off, ``atan`` nears 90 deg, the singular
+    heading of Eqs. 5-6. A sway push from
     behind turns the bow away from where the vehicle must go, so the surge velocity, steered by
     the heading (``u sin(psi - psi_d)`` across), is what brings it back. Returns whether the
     reference was turned."""
@@ -452,7 +454,11 @@ def lag_line_of_sight(p, s, x, ref):
     if share <= 0.0:
         return False
     across = -math.sin(ref[2]) * (x[0] - ref[0]) + math.cos(ref[2]) * (x[1] - ref[1])
-    ref[2] -= share * (1.0 if x[3] > 0.0 else -1.0) * math.atan(across / lookahead)
+    turn = math.atan(across / lookahead)
+    turn_max = value(p, P.fa_aofc_lag_turn_max)
+    if turn_max > 0.0:  # away from the singular psi = +-pi/2 of Eqs. 5-6
+        turn = min(max(turn, -turn_max), turn_max)
+    ref[2] -= share * (1.0 if x[3] > 0.0 else -1.0) * turn
     return True
 
 

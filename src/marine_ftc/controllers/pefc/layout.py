@@ -99,6 +99,7 @@ PEFC_PARAMS, PEFC_STATE, PEFC_DIAG = controller_layouts(
               "(Ts / lead_memory; 0: no memory)"),
         Field("fa_aofc_lag_lookahead", 1, "fallback AOFC: m, line-of-sight lookahead of the heading reference "
               "while the lateral thrust lags (0: off)"),
+        Field("fa_aofc_lag_turn_max", 1, "fallback AOFC: rad, the line of sight's largest turn (0: no limit)"),
         Field("fa_aofc_disturbance", 1, "fallback AOFC: share of the observer's D_hat subtracted from the "
               "acceleration demand (0: off)"),
         Field("fa_aofc_yaw_first", 2, "fallback AOFC: rad, |e3| from which the yaw goes first on saturation, "
