@@ -111,6 +111,10 @@ ABLATION = (
     ("lead without memory (before the fifteenth session)", {"fault_aware.fallback_aofc_lead_memory": 0.0}),
     # the lag's line of sight (docs/pefc_fa.md, "The lag's line of sight", sixteenth session)
     ("lag's line of sight off (before the sixteenth session)", {"fault_aware.fallback_aofc_lag_lookahead": 0.0}),
+    # its lookahead and turn limit (docs/pefc_fa.md, "A shorter line of sight with a turn limit", twentieth)
+    ("line of sight over 5 m, no turn limit (sixteenth to nineteenth sessions)",
+     {"fault_aware.fallback_aofc_lag_lookahead": 5.0, "fault_aware.fallback_aofc_lag_turn_max": 0.0}),
+    ("line of sight without its turn limit", {"fault_aware.fallback_aofc_lag_turn_max": 0.0}),
     ("AOFC fallback's disturbance compensation (on)", {"fault_aware.fallback_aofc_disturbance": 1.0}),
     # yaw first in the AOFC fallback's saturation (docs/pefc_fa.md, "Yaw first", eighteenth session)
     ("AOFC fallback's yaw first from 0.1-0.3 rad (on)", {"fault_aware.fallback_aofc_yaw_first": [0.1, 0.3]}),

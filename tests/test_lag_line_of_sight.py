@@ -22,7 +22,9 @@ REAR = [0.0, 0.0, 1.0, 1.0]  # paper's T3 and T4 act behind the centre (lead -1 
 
 
 def _packed(zeta, lookahead=5.0, **fa):
-    """pefc-fa's packed arrays with the lead read from ``zeta`` (no memory) and the lookahead."""
+    """pefc-fa's packed arrays with the lead read from ``zeta`` (no memory), the lookahead and no
+    turn limit unless ``fa`` gives one."""
+    fa.setdefault("fallback_aofc_lag_turn_max", 0.0)
     p, s = packed_pefc_fa(fallback_aofc_lead_memory=0.0, fallback_aofc_lag_lookahead=lookahead, **fa)
     i = field_start(s, S.rls_theta)
     s[i:i + 4] = zeta
@@ -167,9 +169,11 @@ def test_a_bad_turn_limit_is_refused_by_check_and_run_alike(tmp_path, bad):
     assert_fault_aware_key_refused(tmp_path, "fallback_aofc_lag_turn_max", bad)
 
 
-def test_pefc_fa_looks_5_m_ahead_and_the_key_defaults_to_off_elsewhere():
+def test_pefc_fa_looks_3_m_ahead_turns_at_most_0_3_rad_and_both_keys_default_to_off_elsewhere():
     from marine_ftc.config.controllers import FaultAwareConfig
 
     p, _ = packed_pefc_fa()
-    assert p[field_start(p, P.fa_aofc_lag_lookahead)] == 5.0
+    assert p[field_start(p, P.fa_aofc_lag_lookahead)] == 3.0
+    assert p[field_start(p, P.fa_aofc_lag_turn_max)] == 0.3
     assert FaultAwareConfig().fallback_aofc_lag_lookahead == 0.0
+    assert FaultAwareConfig().fallback_aofc_lag_turn_max == 0.0

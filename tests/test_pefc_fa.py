@@ -1020,7 +1020,8 @@ def test_with_an_escape_a_fallback_of_the_start_transient_runs_the_pefc_law():
 
 
 @pytest.mark.parametrize("escape", [{"fallback_aofc_escape": 2.0, "fallback_aofc_lead_memory": 0.0,
-                                     "fallback_aofc_without_preview": True},
+                                     "fallback_aofc_without_preview": True, "fallback_aofc_lag_lookahead": 5.0,
+                                     "fallback_aofc_lag_turn_max": 0.0},
                                     {"fallback_aofc_escape_rate": 1.0}])
 def test_the_escape_keeps_the_lagging_bluerov2_that_an_aofc_fallback_loses(escape):
     # docs/pefc_fa.md, "The escape from an AOFC fallback": with model error, sensors and the
@@ -1033,7 +1034,9 @@ def test_the_escape_keeps_the_lagging_bluerov2_that_an_aofc_fallback_loses(escap
     # lost: docs/pefc_fa.md, "The lead's memory"), and only with the fallback's AOFC law on the
     # reference itself (the eighteenth session's default; on the preview, today's, the position
     # escape comes too late and the run is lost, ~10 m: docs/pefc_fa.md, "The AOFC fallback on
-    # the preview again"); the rate escape holds it either way
+    # the preview again"), and with the nineteenth session's 5 m line of sight without a turn
+    # limit (with today's 3 m and 0.3 rad it is lost, ~1 m: "A shorter line of sight with a turn
+    # limit"); the rate escape holds it either way
     assert _bluerov2_realism("all", 0, **_fa(**_K20)) > 2.0
     assert _bluerov2_realism("all", 0, **_fa(**{**_K20, **escape})) < 0.35
 

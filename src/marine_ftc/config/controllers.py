@@ -446,7 +446,8 @@ class FaultAwareConfig(BaseModel):
         default=0.0, ge=0, lt=1.5707963267948966,
         description="rad, > 0: with fallback_aofc_lag_lookahead, the line of sight turns the heading reference "
         "by at most this much, so that a large offset (atan -> 90 deg) cannot steer the vehicle towards the "
-        "singular psi = +-90 deg of Eqs. 5-6 (docs/pefc_fa.md, \"The line of sight's turn limit\"); 0: no limit")
+        "singular psi = +-90 deg of Eqs. 5-6 (docs/pefc_fa.md, \"A shorter line of sight with a turn limit\"); "
+        "0: no limit")
     fallback_aofc_disturbance: float = Field(
         default=0.0, ge=0, le=1,
         description="> 0: a fallback running AOFC's law also subtracts this share of the observer's lumped "
@@ -587,8 +588,9 @@ def pefc_fa_defaults() -> PEFCConfig:
     docs/pefc_fa.md, "The escape"), and
     ends only once three thrusters are back at 0.4, its AOFC law's yaw softer while the lateral
     thrust leads (docs/pefc_fa.md, "The lateral lead"), a lead that remembers a thruster's
-    effectiveness for 4 s ("The lead's memory"), its heading steered back to the path over a 5 m
-    lookahead while the lateral thrust lags ("The lag's line of sight"), and starting at half its
+    effectiveness for 4 s ("The lead's memory"), its heading steered back to the path over a 3 m
+    lookahead, by at most 0.3 rad, while the lateral thrust lags ("The lag's line of sight", "A
+    shorter line of sight with a turn limit"), and starting at half its
     error thresholds once the allocation has been out of reach for 0.3 s ("The infeasibility
     start"); a 1.2 s preview of the reference (docs/pefc_fa.md, "Reference preview"); and a latch
     that counts only samples within 2 s of a thruster's own command change (docs/pefc_fa.md, "The
@@ -607,7 +609,8 @@ def pefc_fa_defaults() -> PEFCConfig:
                                      latch_excitation_window=2.0, fallback_aofc_lead_yaw=0.25,
                                      fallback_infeasible=0.5, fallback_aofc_escape_transient=False,
                                      fallback_aofc_without_preview=False, fallback_aofc_lead_memory=4.0,
-                                     fallback_aofc_lag_lookahead=5.0))
+                                     fallback_aofc_lag_lookahead=3.0,
+                                     fallback_aofc_lag_turn_max=0.3))
 
 
 # ----------------------------------------------------------------------------- the section
