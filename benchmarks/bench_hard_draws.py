@@ -14,8 +14,10 @@ and 0.1 mrad (:func:`marine_ftc.campaign.recheck.perturbed_scenario`, the copies
 compare --recheck``); survival as in a campaign (bounded, steady RMS position < 0.5 m).
 
 ``--set fault_aware.forgetting=0.99`` (repeatable; dotted key under the controller's section,
-JSON value) measures a variant, on top of today's defaults. The sixteenth to eighteenth sessions'
-defaults are ``--set fault_aware.fallback_aofc_without_preview=true`` (docs/pefc_fa.md, "The AOFC
+JSON value) measures a variant, on top of today's defaults. The nineteenth session's defaults are
+``--set fault_aware.fallback_aofc_lag_lookahead=5 --set fault_aware.fallback_aofc_lag_turn_max=0``
+(docs/pefc_fa.md, "A shorter line of sight with a turn limit"); the sixteenth to eighteenth sessions'
+add ``--set fault_aware.fallback_aofc_without_preview=true`` (docs/pefc_fa.md, "The AOFC
 fallback on the preview again"); the fifteenth session's add ``--set
 fault_aware.fallback_aofc_lag_lookahead=0`` (docs/pefc_fa.md, "The lag's line of
 sight"); the fourteenth session's add ``--set fault_aware.fallback_aofc_lead_memory=0``
@@ -35,7 +37,8 @@ eighth session ("The escape") add ``--set fault_aware.fallback_capability=0 --se
 held copies in all, per draw, and the draws never held. Tuning draws only: the held-out seeds
 (2, 3, 5, 7, 9, 13, 17, 19, 23, 29, 31, 37, 41, 43, 47, 53, 59, 61, 67, 71, 73, 79, 83, 89, 97, 101,
 103, 107, 109, 113, 127, 131, 137, 139, 149, 151, 157, 163, 167, 173, 179, 181, 191, 193, 197,
-199, 211, 223, 227, 229, 233, 239, 241, 251, 257, 263, 269, 271, 277, 281, 283, 293, 307) are not among them;
+199, 211, 223, 227, 229, 233, 239, 241, 251, 257, 263, 269, 271, 277, 281, 283, 293, 307, 311, 313,
+317, 331, 337, 347, 349, 353, 359, 367, 373, 379, 383) are not among them;
 the next held-out report needs a seed not yet run (docs/pefc_fa.md, "Yaw first").
 
 ``--set-path controller.kinematic.law=\"rotation\"`` sets a key outside the controller's section
