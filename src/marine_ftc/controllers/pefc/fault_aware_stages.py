@@ -443,10 +443,9 @@ def lag_line_of_sight(p, s, x, ref):
     ``ref`` (9, in place) towards it by ``atan(e_lat / lookahead)``, ``e_lat`` the position
     error across the reference heading, against the direction of travel's sign, and by at most
     ``fa_aofc_lag_turn_max`` (> 0; 0: no limit): far off, ``atan`` nears 90 deg, the singular
-    heading of Eqs. 5-6. A sway push from
-    behind turns the bow away from where the vehicle must go, so the surge velocity, steered by
-    the heading (``u sin(psi - psi_d)`` across), is what brings it back. Returns whether the
-    reference was turned."""
+    heading of Eqs. 5-6. A sway push from behind turns the bow away from where the vehicle must
+    go, so the surge velocity, steered by the heading (``u sin(psi - psi_d)`` across), is what
+    brings it back. Returns whether the reference was turned."""
     lookahead = value(p, P.fa_aofc_lag_lookahead)
     if lookahead <= 0.0:
         return False
