@@ -147,6 +147,18 @@ def test_with_only_the_rear_thrusters_left_the_line_of_sight_brings_the_vehicle_
     assert np.abs(on.dataset["e3"].values).max() < 0.5  # the heading given to it stays bounded
 
 
+def test_todays_shorter_line_of_sight_brings_the_rear_left_vehicle_closer_than_5_m_did():
+    # docs/pefc_fa.md, "A shorter line of sight with a turn limit": 3 m with the 0.3 rad limit
+    # (pefc-fa's defaults) ~0.21 m steady RMS, peak ~0.84 m; the nineteenth session's 5 m without
+    # a limit ~0.32 m, peak ~1.09 m; the heading error it gives stays bounded either way
+    today = _rear_left()
+    before = _rear_left(fallback_aofc_lag_lookahead=5.0, fallback_aofc_lag_turn_max=0.0)
+    assert not today.diverged and not before.diverged
+    assert today.metrics["rms_position_error_steady"] < 0.8 * before.metrics["rms_position_error_steady"]
+    assert today.metrics["max_position_error_steady"] < 0.9 * before.metrics["max_position_error_steady"]
+    assert np.abs(today.dataset["e3"].values).max() < 0.5
+
+
 def test_a_healthy_run_never_turns_the_heading_reference_bit_for_bit():
     # no fallback in a healthy paper run: the key changes nothing
     d = builtin_scenario("paper").model_dump(mode="json")
