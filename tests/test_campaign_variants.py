@@ -167,6 +167,42 @@ def test_a_variant_may_set_on_resume_a_key_added_to_the_scenario_after_the_campa
     assert base["fault_aware"][new] == [0.0, 0.0]  # the stored base, completed with the default
 
 
+def test_a_directory_made_before_a_pefc_fa_key_existed_resumes_with_it_as_it_was_then(tmp_path):
+    # the line of sight's turn limit was added off and then turned on in pefc-fa's defaults
+    # (0.3 rad): a directory stored before it existed (the key removed by hand) made its rows
+    # without a limit, so it resumes -- and its regressions are reproduced -- with the key at
+    # 0, PEFC's own default, not at pefc-fa's of today; its identity is unchanged
+    from marine_ftc.campaign import RunStore
+    from marine_ftc.config.controllers import pefc_fa_defaults
+
+    key = "fallback_aofc_lag_turn_max"
+    assert pefc_fa_defaults().fault_aware.fallback_aofc_lag_turn_max > 0.0  # on today
+    f, out = tmp_path / "c.toml", tmp_path / "out"
+    one = _text(runs=1).replace(', {name = "pefc-fa", label = "pefc-fa-soft", set = {"'
+                                + SOFT + '" = [500.0, 500.0, 2000.0]}}', "")
+    f.write_text(one)
+    args = ["campaign", str(f), "--out", str(out), "--workers", "0", "--no-progress"]
+    assert CliRunner().invoke(app, args).exit_code == 0
+    stored = json.loads((out / "campaign.json").read_text())
+    assert stored["base"]["controller"]["pefc_fa"]["fault_aware"][key] > 0.0
+    before = json.loads(json.dumps(stored))
+    for c in ("pefc", "pefc_fa"):
+        del stored["base"]["controller"][c]["fault_aware"][key]
+    (out / "campaign.json").write_text(json.dumps(stored))
+    loaded = RunStore(out).load_campaign()
+    assert loaded.base["controller"]["pefc_fa"]["fault_aware"][key] == 0.0
+    other = "fallback_aofc_lag_lookahead"  # stored keys are kept as stored
+    assert loaded.base["controller"]["pefc_fa"]["fault_aware"][other] == \
+        before["base"]["controller"]["pefc_fa"]["fault_aware"][other]
+    f.write_text(one.replace("runs = 1", "runs = 2"))
+    r = CliRunner().invoke(app, [*args, "--resume"])
+    assert r.exit_code == 0 and "1 runs computed, 1 already there" in r.output, r.output
+    assert "base scenario has changed" in r.output and key in r.output  # today's default differs
+    resumed = json.loads((out / "campaign.json").read_text())["base"]["controller"]
+    assert resumed["pefc_fa"]["fault_aware"][key] == 0.0
+    assert resumed["pefc"]["fault_aware"][key] == 0.0  # PEFC's section: its default, the same
+
+
 def test_the_ablation_example_turns_one_default_of_pefc_fa_each_on_random_faults_draws():
     from marine_ftc.campaign import EXAMPLES
     from marine_ftc.config.controllers import pefc_fa_defaults

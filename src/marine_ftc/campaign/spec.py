@@ -517,9 +517,47 @@ def _default_scenario_dump() -> dict:
     return Scenario(disturbance={"enabled": False}).model_dump(mode="json")
 
 
+def _before_key(path: str, defaults: dict) -> tuple[bool, Any]:
+    """(found, value): what the later key at ``path`` was, in effect, before it existed -- its
+    model default. Under ``controller.pefc_fa`` that is PEFC's own default (the same model
+    without pefc-fa's defaults), since every later key was added off and turned on in
+    pefc-fa's defaults only afterwards."""
+    parts = path.split(".")
+    if parts[:2] == ["controller", "pefc_fa"]:
+        parts = ["controller", "pefc", *parts[2:]]
+    node: Any = defaults
+    for key in parts[:-1]:
+        node = node.get(key) if isinstance(node, dict) else None
+    if isinstance(node, dict) and parts[-1] in node:
+        return True, node[parts[-1]]
+    return False, None
+
+
+def later_keys_as_before(base: dict) -> dict:
+    """A stored base scenario (a copy) with each :data:`_LATER_SCENARIO_PATHS` key of pefc-fa's
+    section that it lacks set to what it was before the key existed (:func:`_before_key`), not
+    to pefc-fa's current default: a directory made before a key was added, then turned on,
+    resumes and reproduces its runs with the code its rows were made with (other sections'
+    later keys have no controller-specific default and are completed as validated)."""
+    out = copy.deepcopy(base)
+    defaults = _default_scenario_dump()
+    for path in _LATER_SCENARIO_PATHS:
+        if not path.startswith("controller.pefc_fa."):
+            continue
+        *parents, leaf = path.split(".")
+        node = out
+        for key in parents:
+            node = node.get(key) if isinstance(node, dict) else None
+        if isinstance(node, dict) and leaf not in node:
+            found, value = _before_key(path, defaults)
+            if found:
+                node[leaf] = copy.deepcopy(value)
+    return out
+
+
 def _drop_later_scenario_keys(base: dict) -> None:
     """Remove from a dumped base scenario every :data:`_LATER_SCENARIO_PATHS` entry that equals
-    the default (in place)."""
+    the default, or what it was before the key existed (:func:`_before_key`) (in place)."""
     defaults = _default_scenario_dump()
     for path in _LATER_SCENARIO_PATHS:
         *parents, leaf = path.split(".")
@@ -531,6 +569,10 @@ def _drop_later_scenario_keys(base: dict) -> None:
         else:
             if leaf in node and leaf in ref and node[leaf] == ref[leaf]:
                 del node[leaf]
+            elif leaf in node:
+                found, value = _before_key(path, defaults)
+                if found and node[leaf] == value:
+                    del node[leaf]
 
 
 # ----------------------------------------------------------------------------- loading

@@ -25,7 +25,7 @@ from pathlib import Path
 import pandas as pd
 
 from marine_ftc.campaign.plan import campaign_spec
-from marine_ftc.campaign.spec import Campaign
+from marine_ftc.campaign.spec import Campaign, later_keys_as_before
 from marine_ftc.errors import ConfigError
 
 KEY = ["run", "controller"]
@@ -151,9 +151,15 @@ class RunStore:
         return self.table.exists() or bool(self._part_files())
 
     def load_campaign(self) -> Campaign:
+        """The stored campaign; a key of pefc-fa's section added since it was stored reads as
+        it did before it existed (:func:`.spec.later_keys_as_before`), so resumed and rechecked
+        runs are made as the stored ones were."""
         if not self.campaign_file.exists():
             raise ConfigError(str(self.out), "not a campaign directory (no campaign.json)")
-        return Campaign.model_validate_json(self.campaign_file.read_text())
+        camp = Campaign.model_validate_json(self.campaign_file.read_text())
+        if isinstance(camp.base, dict):
+            camp = camp.model_copy(update={"base": later_keys_as_before(camp.base)})
+        return camp
 
     def save_campaign(self, camp: Campaign) -> None:
         _atomic_text(json.dumps(json.loads(campaign_spec(camp)), indent=1), self.campaign_file)
