@@ -144,8 +144,10 @@ def test_resume_refuses_a_label_whose_keys_changed(tmp_path):
     assert r.exit_code == 2 and "has rows in" in r.output and "another label" in r.output, r.output
 
 
-def test_a_variant_may_set_on_resume_a_key_added_to_the_scenario_after_the_campaign_began(tmp_path):
-    # a directory made before a key existed: its stored base lacks it (here removed by hand)
+def _directory_before(tmp_path, key):
+    """A one-run pefc-fa campaign directory made as before the fault-aware ``key`` existed: its
+    stored base lacks it (removed by hand). Returns (campaign file, directory, its text, the
+    command's arguments, the stored base as made)."""
     f, out = tmp_path / "c.toml", tmp_path / "out"
     one = _text(runs=1).replace(', {name = "pefc-fa", label = "pefc-fa-soft", set = {"'
                                 + SOFT + '" = [500.0, 500.0, 2000.0]}}', "")
@@ -153,10 +155,17 @@ def test_a_variant_may_set_on_resume_a_key_added_to_the_scenario_after_the_campa
     args = ["campaign", str(f), "--out", str(out), "--workers", "0", "--no-progress"]
     assert CliRunner().invoke(app, args).exit_code == 0
     stored = json.loads((out / "campaign.json").read_text())
-    new = "fallback_aofc_yaw_first"
+    made = json.loads(json.dumps(stored))
     for c in ("pefc", "pefc_fa"):
-        del stored["base"]["controller"][c]["fault_aware"][new]
+        del stored["base"]["controller"][c]["fault_aware"][key]
     (out / "campaign.json").write_text(json.dumps(stored))
+    return f, out, one, args, made["base"]
+
+
+def test_a_variant_may_set_on_resume_a_key_added_to_the_scenario_after_the_campaign_began(tmp_path):
+    # a directory made before a key existed: its stored base lacks it (here removed by hand)
+    new = "fallback_aofc_yaw_first"
+    f, out, one, args, _ = _directory_before(tmp_path, new)
     path = f"controller.pefc_fa.fault_aware.{new}"
     f.write_text(one.replace('controllers = ["pefc-fa"]', 'controllers = ["pefc-fa", {name = "pefc-fa", '
                              f'label = "yaw-first", set = {{"{path}" = [0.1, 0.3]}}}}]'))
@@ -177,23 +186,13 @@ def test_a_directory_made_before_a_pefc_fa_key_existed_resumes_with_it_as_it_was
 
     key = "fallback_aofc_lag_turn_max"
     assert pefc_fa_defaults().fault_aware.fallback_aofc_lag_turn_max > 0.0  # on today
-    f, out = tmp_path / "c.toml", tmp_path / "out"
-    one = _text(runs=1).replace(', {name = "pefc-fa", label = "pefc-fa-soft", set = {"'
-                                + SOFT + '" = [500.0, 500.0, 2000.0]}}', "")
-    f.write_text(one)
-    args = ["campaign", str(f), "--out", str(out), "--workers", "0", "--no-progress"]
-    assert CliRunner().invoke(app, args).exit_code == 0
-    stored = json.loads((out / "campaign.json").read_text())
-    assert stored["base"]["controller"]["pefc_fa"]["fault_aware"][key] > 0.0
-    before = json.loads(json.dumps(stored))
-    for c in ("pefc", "pefc_fa"):
-        del stored["base"]["controller"][c]["fault_aware"][key]
-    (out / "campaign.json").write_text(json.dumps(stored))
+    f, out, one, args, made = _directory_before(tmp_path, key)
+    assert made["controller"]["pefc_fa"]["fault_aware"][key] > 0.0
     loaded = RunStore(out).load_campaign()
     assert loaded.base["controller"]["pefc_fa"]["fault_aware"][key] == 0.0
     other = "fallback_aofc_lag_lookahead"  # stored keys are kept as stored
     assert loaded.base["controller"]["pefc_fa"]["fault_aware"][other] == \
-        before["base"]["controller"]["pefc_fa"]["fault_aware"][other]
+        made["controller"]["pefc_fa"]["fault_aware"][other]
     f.write_text(one.replace("runs = 1", "runs = 2"))
     r = CliRunner().invoke(app, [*args, "--resume"])
     assert r.exit_code == 0 and "1 runs computed, 1 already there" in r.output, r.output
