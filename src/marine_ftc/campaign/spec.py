@@ -511,6 +511,8 @@ _LATER_SCENARIO_PATHS += tuple(f"controller.{c}.reference_preview"
                                for c in ("pefc", "pefc_fa", "aofc", "baseline"))
 _LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.fallback_aofc.reference_preview"
                                for c in ("pefc", "pefc_fa"))
+# the escape back to AOFC's law (docs/pefc_fa.md, twenty-first session)
+_LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.fallback_aofc_escape_back" for c in ("pefc", "pefc_fa"))
 
 
 def _default_scenario_dump() -> dict:

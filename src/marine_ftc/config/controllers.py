@@ -396,6 +396,13 @@ class FaultAwareConfig(BaseModel):
         default=0.0, ge=0,
         description="rad/s, > 0: a fallback running AOFC's law also hands over to the pefc law once the yaw-rate "
         "error |r - r_d| exceeds this: AOFC's yaw loop ringing against slower thrusters (0: never)")
+    fallback_aofc_escape_back: float = Field(
+        default=0.0, ge=0,
+        description="> 0: once a fallback has handed over to the pefc law (an escape, or a start-transient "
+        "start), it hands back to AOFC's law for the rest of that fallback when the position or heading error "
+        "exceeds this x its fallback threshold: the pefc law is not holding the vehicle either, and AOFC's "
+        "law recovers some draws through larger errors (docs/pefc_fa.md, \"The escape back\") (0: never; "
+        "must be >= 1 and above fallback_aofc_escape)")
     fallback_aofc_escape_transient: bool = Field(
         default=True,
         description="with an escape (fallback_aofc_escape or fallback_aofc_escape_rate > 0): a fallback that "
@@ -536,6 +543,11 @@ class PEFCConfig(_RenamedKeys):
             out.append(("fault_aware.fallback_aofc_escape",
                         f"must be 0 (off) or >= 1: below 1 x the thresholds the fallback would not have started "
                         f"(got {escape})"))
+        back = self.fault_aware.fallback_aofc_escape_back
+        if back > 0 and (back < 1 or back <= escape):
+            out.append(("fault_aware.fallback_aofc_escape_back",
+                        f"must be 0 (off), or >= 1 and above fallback_aofc_escape ({escape}): the pefc law "
+                        f"would be handed back the vehicle it was just given (got {back})"))
         if len(set(self.fault_aware.priority)) != 3:
             out.append(("fault_aware.priority", "must name surge, sway and yaw once each"))
         lo, hi = self.fault_aware.fallback_aofc_lead

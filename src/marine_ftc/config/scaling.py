@@ -300,6 +300,7 @@ RULES: dict[type[BaseModel], dict[str, Rule]] = {
         "fallback_infeasible_time": ("s", "x s_t", lambda v, sc: v * sc.time),
         "fallback_aofc_escape": _SAME,
         "fallback_aofc_escape_rate": ("rad/s", "/ s_t", lambda v, sc: v / sc.time),
+        "fallback_aofc_escape_back": _SAME,
         "fallback_aofc_escape_transient": _SAME,
         "fallback_aofc_without_preview": _SAME,
         "fallback_aofc_lead_yaw": _SAME,

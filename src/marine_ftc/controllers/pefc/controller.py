@@ -94,6 +94,7 @@ def _fault_aware_values(fa: FaultAwareConfig, ts: float) -> dict[str, object]:
         "fa_fb_aofc": _flag(fa.fallback_law == "aofc"),
         "fa_fb_aofc_escape": fa.fallback_aofc_escape,
         "fa_fb_aofc_escape_rate": fa.fallback_aofc_escape_rate,
+        "fa_fb_aofc_escape_back": fa.fallback_aofc_escape_back,
         "fa_fb_aofc_escape_transient": _flag(fa.fallback_aofc_escape_transient),
         "fa_aofc_without_preview": _flag(fa.fallback_aofc_without_preview),
         "fa_fb_capability_aofc": _flag((fa.fallback_law if fa.fallback_capability_law == "same"

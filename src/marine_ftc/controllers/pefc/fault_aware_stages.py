@@ -219,7 +219,9 @@ def fallback_supervisor(p, s, e, rate_error):
     (the kernel then runs the pefc law, not AOFC's, for the rest of the fallback) at the
     start of a fallback before the errors have first settled (with ``fa_fb_aofc_escape_transient``),
     and once the errors pass that multiple of the thresholds or ``|rate_error|`` (r - r_d, rad/s)
-    that rate. With
+    that rate. With ``fa_fb_aofc_escape_back`` > 0, a fallback so handed over sets ``fb_escaped``
+    to 2 (AOFC's law again, and no escape, for the rest of it) once the errors pass that multiple
+    of the thresholds: the pefc law is not holding the vehicle either. With
     ``fa_fb_infeasible`` < 1, once the errors have settled, the errors start it at that share of the
     thresholds while the fault-aware allocation has been infeasible (``sat_run``, kept by
     :func:`fault_aware_allocation`) for ``fa_fb_infeasible_samples`` in a row: the identified model
@@ -303,8 +305,12 @@ def fallback_supervisor(p, s, e, rate_error):
         calm[0] = 0.0
     far = escape > 0.0 and (ep > escape * pos or eh > escape * head)
     spinning = escape_rate > 0.0 and abs(rate_error) > escape_rate
-    if fb[0] > 0.0 and (far or spinning):
-        view(s, S.fb_escaped)[0] = 1.0  # AOFC's law, if it runs, is not holding the vehicle
+    escaped = view(s, S.fb_escaped)
+    if fb[0] > 0.0 and (far or spinning) and escaped[0] == 0.0:
+        escaped[0] = 1.0  # AOFC's law, if it runs, is not holding the vehicle
+    back = value(p, P.fa_fb_aofc_escape_back)
+    if fb[0] > 0.0 and escaped[0] == 1.0 and back > 0.0 and (ep > back * pos or eh > back * head):
+        escaped[0] = 2.0  # nor is the pefc law: AOFC's law again, for the rest of this fallback
     return fb[0] > 0.0
 
 

@@ -105,7 +105,7 @@ def pefc_step(p, s, t, x, ref, cmd, diag):
     cap_aofc = flag(p, P.fa_fb_capability_aofc)  # ... in one the capability started
     run_aofc = identification and (fb_aofc or cap_aofc)
     aofc_fallback = identification and (cap_aofc if value(s, S.fb_cause) > 0.0 else fb_aofc)
-    aofc_fallback = aofc_fallback and value(s, S.fb_escaped) == 0.0  # ... until it hands over (escape)
+    aofc_fallback = aofc_fallback and value(s, S.fb_escaped) != 1.0  # ... unless handed over (escape)
     if run_aofc:  # AOFC's law runs every sample, so its adaptive gains are warm when needed
         lead_memory(p, s)  # the lateral lead's peak-held effectiveness, read only by this law
         aofc_cmd = np.zeros(n)

@@ -78,6 +78,8 @@ PEFC_PARAMS, PEFC_STATE, PEFC_DIAG = controller_layouts(
               "law (0: never)"),
         Field("fa_fb_aofc_escape_rate", 1, "|r - r_d|, rad/s, at which an AOFC fallback turns to the pefc law "
               "(0: never)"),
+        Field("fa_fb_aofc_escape_back", 1, "x the fallback thresholds at which a fallback handed to the pefc "
+              "law hands back to AOFC's law for good (0: never)"),
         Field("fa_fb_aofc_escape_transient", 1, "1: with an escape, a fallback started in the start transient "
               "runs the pefc law from its start"),
         Field("fa_aofc_without_preview", 1, "1: the fallback's AOFC law tracks the reference itself (entries "
@@ -143,7 +145,8 @@ PEFC_PARAMS, PEFC_STATE, PEFC_DIAG = controller_layouts(
               default=0.0),
         Field("fb_lack", 1, "PEFC-FA: samples in a row with fewer than three capable thrusters", default=0.0),
         Field("fb_escaped", 1, "PEFC-FA: 1 once the running fallback has passed an escape, or started in the "
-              "start transient with one set (it then runs the pefc law)", default=0.0),
+              "start transient with one set (it then runs the pefc law); 2 once it has passed the escape "
+              "back (AOFC's law again, for the rest of it)", default=0.0),
         Field("reg_since", 1, "PEFC-FA: samples since the last exciting command change", default=1e9),
     ),
     diagnostics=(
