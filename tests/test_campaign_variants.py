@@ -14,6 +14,7 @@ from marine_ftc.campaign.load import validate_campaign
 from marine_ftc.campaign.plan import CampaignPlan
 from marine_ftc.campaign.worker import warm_up_kernels
 from marine_ftc.cli import app
+from marine_ftc.config.controllers import pefc_fa_defaults
 from marine_ftc.errors import ConfigError
 from marine_ftc.scenario import load_scenario
 
@@ -86,6 +87,33 @@ def test_a_regressions_scenario_file_carries_the_losing_variants_keys(tmp_path):
     assert f"{tmp_path}/{files['pefc-fa-soft']} --controller pefc-fa " in reproduce_command(
         tmp_path, camp, 1, "pefc-fa-soft")
     assert f"{tmp_path}/{files['pefc-fa']} --controller pefc-fa " in reproduce_command(tmp_path, camp, 1, "pefc-fa")
+
+
+def test_compare_writes_again_a_regressions_file_that_no_longer_matches_the_run(tmp_path):
+    # a file of an earlier compare, made before a key existed, lacks it and would read as
+    # today's default; written again, it carries the run's value (the stored base's)
+    camp = _campaign(runs=2)
+    # the base of a directory made before the key existed, as the store reads it (its value then)
+    camp.base["controller"]["pefc_fa"]["fault_aware"]["fallback_aofc_lag_turn_max"] = 0.0
+
+    def write():
+        regs = [{"run": 1, "draw": 1, "class": "all", "lost": ["pefc-fa-soft", "pefc-fa"], "held": []}]
+        write_regression_scenarios(tmp_path, camp, regs)
+        return {k: tmp_path / v for k, v in regs[0]["scenarios"].items()}
+
+    files = write()
+    fresh = {k: f.read_text() for k, f in files.items()}
+    for f in files.values():  # as if written before fallback_aofc_lag_turn_max existed
+        lines = f.read_text().splitlines(keepends=True)
+        kept = [line for line in lines if not line.startswith("fallback_aofc_lag_turn_max")]
+        assert len(kept) < len(lines)
+        f.write_text("".join(kept))
+    stale = load_scenario(files["pefc-fa"]).controller.pefc_fa.fault_aware.fallback_aofc_lag_turn_max
+    files = write()
+    assert {k: f.read_text() for k, f in files.items()} == fresh
+    for f in files.values():
+        assert load_scenario(f).controller.pefc_fa.fault_aware.fallback_aofc_lag_turn_max == 0.0
+    assert stale == pefc_fa_defaults().fault_aware.fallback_aofc_lag_turn_max == 0.3
 
 
 @pytest.mark.parametrize(("soft", "field", "problem"), [

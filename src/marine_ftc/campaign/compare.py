@@ -227,24 +227,32 @@ def write_regression_scenarios(out: str | Path, camp: Campaign, regressions: lis
     """Write the scenario of every regression's run for its losing controllers (one file per
     run, set for the first of them; one of its own for each with ``set`` keys) and add
     ``scenario`` (the first losing controller's file), ``scenarios`` (controller -> file) and
-    ``reproduce`` (one command per losing controller) to each entry."""
+    ``reproduce`` (one command per losing controller) to each entry. A file already there is
+    written again if it differs from the run's scenario as the campaign is read now."""
     out = Path(out)
     if not regressions:
         return
     plan = CampaignPlan(camp)
     (out / "regressions").mkdir(parents=True, exist_ok=True)
+    written: set[str] = set()
     for reg in regressions:
         run, lost = reg["run"], reg["lost"]
         files = {k: scenario_file(run, camp, k) for k in lost}
         for k, name in files.items():
             path = out / name
-            if not path.exists():
-                data, _ = plan.scenario_dict(run, k)
-                sc = validate_scenario(data)
-                own = f" with the keys of controller '{k}'" if camp.controller(k).set else ""
-                sc = sc.model_copy(update={"name": f"{camp.name}-run-{run:06d}",
-                                           "description": f"run {run} of campaign '{camp.name}'{own}"})
-                path.write_text(to_toml(sc))
+            if name in written:  # the shared file, already written for an earlier controller
+                continue
+            data, _ = plan.scenario_dict(run, k)
+            sc = validate_scenario(data)
+            own = f" with the keys of controller '{k}'" if camp.controller(k).set else ""
+            sc = sc.model_copy(update={"name": f"{camp.name}-run-{run:06d}",
+                                       "description": f"run {run} of campaign '{camp.name}'{own}"})
+            text = to_toml(sc)
+            # written again when it differs: a file of an earlier compare may lack a key added
+            # since, which would then read as today's default, not as the run was made
+            if not path.exists() or path.read_text() != text:
+                path.write_text(text)
+            written.add(name)
         reg["scenario"] = files[lost[0]]
         reg["scenarios"] = files
         reg["reproduce"] = {k: reproduce_command(out, camp, run, k) for k in lost}
