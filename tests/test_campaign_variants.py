@@ -230,6 +230,25 @@ def test_a_directory_made_before_a_pefc_fa_key_existed_resumes_with_it_as_it_was
     assert resumed["pefc"]["fault_aware"][key] == 0.0  # PEFC's section: its default, the same
 
 
+def test_resume_says_which_keys_a_new_variant_takes_from_a_stored_base_that_differs_from_today(tmp_path):
+    # a variant is the stored base with its own keys: on a directory made before the turn limit
+    # existed (stored without it: 0, where pefc-fa's default is 0.3 today) a variant that sets
+    # only the lookahead runs without a limit, and resume says so, naming the key and both
+    # values; one that sets the limit too is not named
+    key = "controller.pefc_fa.fault_aware.fallback_aofc_lag_turn_max"
+    look = "controller.pefc_fa.fault_aware.fallback_aofc_lag_lookahead"
+    f, _, one, args, _ = _directory_before(tmp_path, "fallback_aofc_lag_turn_max")
+    f.write_text(one.replace('controllers = ["pefc-fa"]', 'controllers = ["pefc-fa", '
+                             f'{{name = "pefc-fa", label = "lag2", set = {{"{look}" = 2.0}}}}, '
+                             f'{{name = "pefc-fa", label = "lag2c", set = {{"{look}" = 2.0, "{key}" = 0.3}}}}]'))
+    r = CliRunner().invoke(app, [*args, "--resume"])
+    assert r.exit_code == 0 and "2 runs computed, 1 already there" in r.output, r.output
+    text = " ".join(r.output.split())
+    assert f"'lag2' is new here: its rows run the stored base's {key} = 0.0 (today 0.3)" in text, text
+    assert "'lag2c' is new here" not in text
+    assert "'pefc-fa' is new here" not in text  # its rows were made on the stored base
+
+
 def test_the_ablation_example_turns_one_default_of_pefc_fa_each_on_random_faults_draws():
     from marine_ftc.campaign import EXAMPLES
     from marine_ftc.config.controllers import pefc_fa_defaults

@@ -32,6 +32,7 @@ from marine_ftc.campaign.plots import write_plots
 from marine_ftc.campaign.report import _json_value
 from marine_ftc.campaign.spec import Campaign, check_controllers, resolve_base
 from marine_ftc.campaign.store import RunStore
+from marine_ftc.config.controllers import controller_entry
 from marine_ftc.errors import ConfigError
 
 
@@ -64,6 +65,36 @@ def _changed_keys(a, b, prefix: str = "") -> list[str]:
             out += _changed_keys(a.get(k), b.get(k), f"{prefix}.{k}" if prefix else k)
         return out
     return [] if a == b else [prefix]
+
+
+def _at(d, path: str):
+    for k in path.split("."):
+        d = d.get(k) if isinstance(d, dict) else None
+    return d
+
+
+def _new_rows_on_the_stored_base(camp: Campaign, stored: dict, changed: list[str], base: dict,
+                                 today: dict) -> list[str]:
+    """A note per controller added on this resume whose own section has keys where the stored
+    base differs from today's and that its ``set`` does not give: its new rows run the stored
+    values (a variant is the stored base with its keys), not today's defaults."""
+    notes = []
+    for c in camp.controllers:
+        if c.key in stored:
+            continue
+        try:
+            section = f"controller.{controller_entry(c.name).section}."
+        except ValueError:
+            section = "controller."
+        own = [k for k in changed if k.startswith(section)
+               and not any(k == s or k.startswith(s + ".") for s in c.set)]
+        if own:
+            shown = ", ".join(f"{k} = {json.dumps(_at(base, k))} (today {json.dumps(_at(today, k))})"
+                              for k in own[:3])
+            more = f" and {len(own) - 3} more" if len(own) > 3 else ""
+            notes.append(f"'{c.key}' is new here: its rows run the stored base's {shown}{more}, not "
+                         f"today's; give these keys in its `set` to run today's values")
+    return notes
 
 
 def _completed_base(stored):
@@ -110,7 +141,9 @@ def prepare_directory(
         except Exception as exc:
             raise ConfigError("--resume", f"cannot read {store.campaign_file}: {exc}") from None
         base = _completed_base(old.base)
+        changed: list[str] = []
         if base != camp.base:
+            today = camp.base
             changed = _changed_keys(base, camp.base)
             more = ", ..." if len(changed) > 4 else ""
             notes.append(
@@ -132,6 +165,8 @@ def prepare_directory(
                 "survival_threshold may change on resume",
             )
         stored = {c.key: c for c in old.controllers}
+        if changed:
+            notes += _new_rows_on_the_stored_base(camp, stored, changed, base, today)
         made = ({k for _, k in store.done_keys()}
                 if any(c.label and c.key not in stored for c in camp.controllers) else set())
         for j, c in enumerate(camp.controllers):
