@@ -142,8 +142,8 @@ def prepare_directory(
             raise ConfigError("--resume", f"cannot read {store.campaign_file}: {exc}") from None
         base = _completed_base(old.base)
         changed: list[str] = []
+        today = camp.base
         if base != camp.base:
-            today = camp.base
             changed = _changed_keys(base, camp.base)
             more = ", ..." if len(changed) > 4 else ""
             notes.append(
