@@ -1,7 +1,8 @@
 """``marine-ftc campaign``: Monte Carlo and sweeps over a scenario (see ``docs/campaigns.md``).
 
 ``marine-ftc campaign FILE.toml`` is short for ``marine-ftc campaign run FILE.toml``;
-``campaign example`` and ``campaign compare DIR`` are the other commands.  Exit codes as for
+``campaign example``, ``campaign compare DIR`` and ``campaign draw FILE RUN`` are the other
+commands.  Exit codes as for
 the rest of the tool: 2 an invalid campaign file or option, 1 runs could not be executed,
 130 interrupted (finished runs are kept; continue with ``--resume``).
 """
@@ -34,7 +35,8 @@ campaign_app = typer.Typer(
     add_completion=False,
     help="Monte Carlo campaigns and parameter sweeps: `campaign FILE.toml [--out DIR] "
     "[--workers N] [--scheduler ADDRESS] [--resume] [--runs N]`, `campaign example`, "
-    "`campaign compare DIR [--reference C]`; examples: `campaign example` (paper-monte-carlo), "
+    "`campaign compare DIR [--reference C]`, `campaign draw FILE RUN [--controller C]`; examples: "
+    "`campaign example` (paper-monte-carlo), "
     "`campaign example random-faults`.",
 )
 
@@ -210,3 +212,47 @@ def compare_cmd(
     for table in comparison_tables(summary):
         con.print(table)
     typer.echo(f"{len(df)}/{n_expected} runs in {directory / 'runs.parquet'}")
+
+
+@campaign_app.command("draw")
+def draw_cmd(
+    file: Annotated[Path, typer.Argument(help="campaign TOML (see `marine-ftc campaign example`)")],
+    run: Annotated[int, typer.Argument(help="run index, 0 to the campaign's runs - 1 (x its grid points)")],
+    controller: Annotated[
+        str | None,
+        typer.Option(help="controller label (default: the first); a variant's scenario carries its keys"),
+    ] = None,
+    out: Annotated[
+        Path | None, typer.Option(help="write the scenario TOML to this file (default: print it)")
+    ] = None,
+) -> None:
+    """Print the scenario of one run of a campaign for one controller, as the campaign draws it
+    (faults, current, noise seed and the controller's keys), without running the campaign:
+    `marine-ftc run` on it redoes that row. Edit a key in it to try a variant on that draw."""
+    from marine_ftc.campaign import load_campaign
+    from marine_ftc.campaign.compare import run_scenario
+    from marine_ftc.errors import ConfigError
+    from marine_ftc.scenario import to_toml
+
+    try:
+        camp = load_campaign(file)
+        if not 0 <= run < camp.n_runs:
+            raise ConfigError("RUN", f"must be 0 to {camp.n_runs - 1}, the campaign's runs (got {run})")
+        keys = [c.key for c in camp.controllers]
+        label = keys[0] if controller is None else controller
+        if label not in keys:
+            raise ConfigError("--controller", f"no controller '{label}' in the campaign "
+                                              f"(its controllers: {', '.join(keys)})")
+        text = to_toml(run_scenario(camp, run, label))
+    except MarineFTCError as exc:
+        fail(exc)
+    if out is None:
+        typer.echo(text, nl=False)
+        return
+    try:
+        out.write_text(text)
+    except OSError as exc:
+        typer.echo(f"error: --out: {exc}", err=True)
+        raise typer.Exit(2) from None
+    typer.echo(f"wrote {out} (run {run} of campaign '{camp.name}', controller '{label}'; "
+               f"`marine-ftc run {out} --controller {camp.controller(label).name}` redoes it)", err=True)

@@ -35,7 +35,7 @@ from marine_ftc.campaign.report import (
 from marine_ftc.campaign.spec import Campaign
 from marine_ftc.errors import ConfigError
 from marine_ftc.formatting import fmt_number
-from marine_ftc.scenario import to_toml, validate_scenario
+from marine_ftc.scenario import Scenario, to_toml, validate_scenario
 
 #: (metric, short name) of the paired ratios
 PAIRED = (
@@ -223,6 +223,17 @@ def reproduce_command(out: str | Path, camp: Campaign, run: int, controller: str
     return cmd + f" --out out/{camp.name}-run-{run:06d}-{_safe(controller)}"
 
 
+def run_scenario(camp: Campaign, run: int, controller: str, plan: CampaignPlan | None = None) -> Scenario:
+    """The scenario of run ``run`` of ``camp`` for ``controller`` (a label: its ``set`` keys
+    included), named and described after the campaign: what ``marine-ftc run`` needs to redo
+    that row exactly."""
+    data, _ = (plan or CampaignPlan(camp)).scenario_dict(run, controller)
+    sc = validate_scenario(data)
+    own = f" with the keys of controller '{controller}'" if camp.controller(controller).set else ""
+    return sc.model_copy(update={"name": f"{camp.name}-run-{run:06d}",
+                                 "description": f"run {run} of campaign '{camp.name}'{own}"})
+
+
 def write_regression_scenarios(out: str | Path, camp: Campaign, regressions: list[dict]) -> None:
     """Write the scenario of every regression's run for its losing controllers (one file per
     run, set for the first of them; one of its own for each with ``set`` keys) and add
@@ -242,12 +253,7 @@ def write_regression_scenarios(out: str | Path, camp: Campaign, regressions: lis
             path = out / name
             if name in written:  # the shared file, already written for an earlier controller
                 continue
-            data, _ = plan.scenario_dict(run, k)
-            sc = validate_scenario(data)
-            own = f" with the keys of controller '{k}'" if camp.controller(k).set else ""
-            sc = sc.model_copy(update={"name": f"{camp.name}-run-{run:06d}",
-                                       "description": f"run {run} of campaign '{camp.name}'{own}"})
-            text = to_toml(sc)
+            text = to_toml(run_scenario(camp, run, k, plan))
             # written again when it differs: a file of an earlier compare may lack a key added
             # since, which would then read as today's default, not as the run was made
             if not path.exists() or path.read_text() != text:
