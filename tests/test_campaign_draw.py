@@ -65,3 +65,39 @@ def test_a_run_or_controller_the_campaign_does_not_have_is_refused(tmp_path, arg
     r = CliRunner().invoke(app, ["campaign", "draw", str(_file(tmp_path)), *args])
     assert r.exit_code == 2, r.output
     assert f"error: {field}:" in r.output and "Traceback" not in r.output
+
+
+def test_set_tries_a_change_on_the_draw_and_keeps_everything_else(tmp_path):
+    f = _file(tmp_path)
+    key = "controller.pefc_fa.fault_aware.fallback_aofc_escape"
+
+    def draw(*extra):
+        out = tmp_path / "d.toml"
+        r = CliRunner().invoke(app, ["campaign", "draw", str(f), "1", "--controller", "pefc-fa-soft",
+                                     "--out", str(out), *extra])
+        assert r.exit_code == 0, r.output
+        return load_scenario(out).model_dump(mode="json")
+
+    plain = draw()
+    changed = draw("--set", f"{key}=2.5", "--set", "controller.pefc_fa.fault_aware.fallback_aofc_lead = [0.3, 0.7]")
+    assert changed["controller"]["pefc_fa"]["fault_aware"]["fallback_aofc_escape"] == 2.5
+    assert changed["controller"]["pefc_fa"]["fault_aware"]["fallback_aofc_lead"] == [0.3, 0.7]
+    assert changed["controller"]["pefc_fa"]["delta"] == [500.0, 500.0, 2000.0]  # the variant's own
+    assert f"and {key} = 2.5" in changed["description"]
+    for d in (plain, changed):
+        d["controller"]["pefc_fa"]["fault_aware"].update(fallback_aofc_escape=0.0, fallback_aofc_lead=None)
+        d.pop("description")
+    assert changed == plain  # the same draw: faults, current, noise seed
+
+
+@pytest.mark.parametrize(("item", "field"), [
+    ("controller.pefc_fa.fault_aware.fallback_aofc_escape=0.5", "controller.pefc_fa.fault_aware.fallback_aofc_escape"),
+    ("controller.pefc_fa.no_such_gain=1", "--set"),
+    ("controller.pefc_fa.fault_aware.fallback_aofc_escape=abc", "--set"),
+    ("no-value", "--set"),
+])
+def test_a_bad_set_is_refused_naming_it(tmp_path, item, field):
+    r = CliRunner().invoke(app, ["campaign", "draw", str(_file(tmp_path)), "0", "--controller", "pefc-fa-soft",
+                                 "--set", item])
+    assert r.exit_code == 2, r.output
+    assert f"error: {field}:" in r.output and "Traceback" not in r.output

@@ -10,6 +10,7 @@ the rest of the tool: 2 an invalid campaign file or option, 1 runs could not be 
 from __future__ import annotations
 
 import signal
+import tomllib
 from pathlib import Path
 from typing import Annotated
 
@@ -225,10 +226,16 @@ def draw_cmd(
     out: Annotated[
         Path | None, typer.Option(help="write the scenario TOML to this file (default: print it)")
     ] = None,
+    set_: Annotated[
+        list[str] | None,
+        typer.Option("--set", help="KEY=VALUE (repeatable): a dotted scenario key and a TOML value, "
+                     "e.g. controller.pefc_fa.fault_aware.fallback_aofc_escape=1.5, set on top"),
+    ] = None,
 ) -> None:
     """Print the scenario of one run of a campaign for one controller, as the campaign draws it
     (faults, current, noise seed and the controller's keys), without running the campaign:
-    `marine-ftc run` on it redoes that row. Edit a key in it to try a variant on that draw."""
+    `marine-ftc run` on it redoes that row. `--set KEY=VALUE` (or an edit of the file) tries a
+    change on that draw."""
     from marine_ftc.campaign import load_campaign
     from marine_ftc.campaign.compare import run_scenario
     from marine_ftc.errors import ConfigError
@@ -238,12 +245,22 @@ def draw_cmd(
         camp = load_campaign(file)
         if not 0 <= run < camp.n_runs:
             raise ConfigError("RUN", f"must be 0 to {camp.n_runs - 1}, the campaign's runs (got {run})")
-        keys = [c.key for c in camp.controllers]
-        label = keys[0] if controller is None else controller
-        if label not in keys:
+        labels = [c.key for c in camp.controllers]
+        label = labels[0] if controller is None else controller
+        if label not in labels:
             raise ConfigError("--controller", f"no controller '{label}' in the campaign "
-                                              f"(its controllers: {', '.join(keys)})")
-        text = to_toml(run_scenario(camp, run, label))
+                                              f"(its controllers: {', '.join(labels)})")
+        keys = {}
+        for item in set_ or []:
+            key, sep, raw = item.partition("=")
+            if not sep or not key.strip():
+                raise ConfigError("--set", f"must be KEY=VALUE (got {item!r})")
+            try:
+                keys[key.strip()] = tomllib.loads(f"v = {raw.strip()}")["v"]
+            except tomllib.TOMLDecodeError:
+                raise ConfigError("--set", f"{key.strip()}: the value must be a TOML value, e.g. 1.5, "
+                                           f"true, [0.1, 0.3] or \"pefc\" (got {raw!r})") from None
+        text = to_toml(run_scenario(camp, run, label, keys=keys))
     except MarineFTCError as exc:
         fail(exc)
     if out is None:
@@ -254,5 +271,6 @@ def draw_cmd(
     except OSError as exc:
         typer.echo(f"error: --out: {exc}", err=True)
         raise typer.Exit(2) from None
+    how = "runs it with the keys set" if keys else "redoes it"
     typer.echo(f"wrote {out} (run {run} of campaign '{camp.name}', controller '{label}'; "
-               f"`marine-ftc run {out} --controller {camp.controller(label).name}` redoes it)", err=True)
+               f"`marine-ftc run {out} --controller {camp.controller(label).name}` {how})", err=True)

@@ -22,6 +22,7 @@ import numpy as np
 import pandas as pd
 
 from marine_ftc.campaign.feasibility import CLASSES, DEFINITION
+from marine_ftc.campaign.paths import set_path
 from marine_ftc.campaign.plan import CampaignPlan
 from marine_ftc.campaign.recheck import HEADING_OFFSET, POSITION_OFFSET
 from marine_ftc.campaign.report import (
@@ -223,13 +224,22 @@ def reproduce_command(out: str | Path, camp: Campaign, run: int, controller: str
     return cmd + f" --out out/{camp.name}-run-{run:06d}-{_safe(controller)}"
 
 
-def run_scenario(camp: Campaign, run: int, controller: str, plan: CampaignPlan | None = None) -> Scenario:
+def run_scenario(camp: Campaign, run: int, controller: str, plan: CampaignPlan | None = None,
+                 keys: dict | None = None) -> Scenario:
     """The scenario of run ``run`` of ``camp`` for ``controller`` (a label: its ``set`` keys
     included), named and described after the campaign: what ``marine-ftc run`` needs to redo
-    that row exactly."""
+    that row exactly. ``keys`` (dotted path -> value) are set on top, to try a change on that
+    draw (a :class:`ConfigError` names a bad one)."""
     data, _ = (plan or CampaignPlan(camp)).scenario_dict(run, controller)
+    for path, value in (keys or {}).items():
+        try:
+            set_path(data, path, value)
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ConfigError("--set", f"{path}: {exc.args[0] if exc.args else exc}") from None
     sc = validate_scenario(data)
     own = f" with the keys of controller '{controller}'" if camp.controller(controller).set else ""
+    if keys:
+        own += (" and" if own else " with") + " " + ", ".join(f"{k} = {v!r}" for k, v in keys.items())
     return sc.model_copy(update={"name": f"{camp.name}-run-{run:06d}",
                                  "description": f"run {run} of campaign '{camp.name}'{own}"})
 
