@@ -272,5 +272,7 @@ def draw_cmd(
         typer.echo(f"error: --out: {exc}", err=True)
         raise typer.Exit(2) from None
     how = "runs it with the keys set" if keys else "redoes it"
-    typer.echo(f"wrote {out} (run {run} of campaign '{camp.name}', controller '{label}'; "
-               f"`marine-ftc run {out} --controller {camp.controller(label).name}` {how})", err=True)
+    spec = camp.controller(label)
+    cmd = f"marine-ftc run {out} --controller {spec.name}" + (f" --variant {spec.variant}" if spec.variant else "")
+    typer.echo(f"wrote {out} (run {run} of campaign '{camp.name}', controller '{label}'; `{cmd}` {how})",
+               err=True)
