@@ -2,9 +2,8 @@
 
 ``marine-ftc campaign FILE.toml`` is short for ``marine-ftc campaign run FILE.toml``;
 ``campaign example``, ``campaign compare DIR`` and ``campaign draw FILE RUN`` are the other
-commands.  Exit codes as for
-the rest of the tool: 2 an invalid campaign file or option, 1 runs could not be executed,
-130 interrupted (finished runs are kept; continue with ``--resume``).
+commands.  Exit codes as for the rest of the tool: 2 an invalid campaign file or option, 1 runs
+could not be executed, 130 interrupted (finished runs are kept; continue with ``--resume``).
 """
 
 from __future__ import annotations
