@@ -93,7 +93,7 @@ def _new_rows_on_the_stored_base(camp: Campaign, stored: dict, changed: list[str
                               for k in own[:3])
             more = f" and {len(own) - 3} more" if len(own) > 3 else ""
             notes.append(f"'{c.key}' is new here: its rows run the stored base's {shown}{more}, not "
-                         f"today's; give these keys in its `set` to run today's values")
+                         f"today's; give these keys in its set to run today's values")
     return notes
 
 
