@@ -236,7 +236,7 @@ def draw_cmd(
     `marine-ftc run` on it redoes that row. `--set KEY=VALUE` (or an edit of the file) tries a
     change on that draw."""
     from marine_ftc.campaign import load_campaign
-    from marine_ftc.campaign.compare import run_scenario
+    from marine_ftc.campaign.compare import run_command, run_scenario
     from marine_ftc.errors import ConfigError
     from marine_ftc.scenario import to_toml
 
@@ -271,7 +271,5 @@ def draw_cmd(
         typer.echo(f"error: --out: {exc}", err=True)
         raise typer.Exit(2) from None
     how = "runs it with the keys set" if keys else "redoes it"
-    spec = camp.controller(label)
-    cmd = f"marine-ftc run {out} --controller {spec.name}" + (f" --variant {spec.variant}" if spec.variant else "")
-    typer.echo(f"wrote {out} (run {run} of campaign '{camp.name}', controller '{label}'; `{cmd}` {how})",
-               err=True)
+    typer.echo(f"wrote {out} (run {run} of campaign '{camp.name}', controller '{label}'; "
+               f"`{run_command(out, camp, label)}` {how})", err=True)

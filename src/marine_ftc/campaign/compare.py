@@ -215,12 +215,16 @@ def scenario_file(run: int, camp: Campaign | None = None, controller: str | None
     return f"regressions/run-{run:06d}.toml"
 
 
+def run_command(scenario: str | Path, camp: Campaign, controller: str) -> str:
+    """``marine-ftc run SCENARIO`` with the controller (and variant) of label ``controller``."""
+    spec = camp.controller(controller)
+    cmd = f"marine-ftc run {scenario} --controller {spec.name}"
+    return cmd + (f" --variant {spec.variant}" if spec.variant else "")
+
+
 def reproduce_command(out: str | Path, camp: Campaign, run: int, controller: str) -> str:
     """The ``marine-ftc run`` command that redoes the row of (run, controller)."""
-    spec = camp.controller(controller)
-    cmd = f"marine-ftc run {Path(out) / scenario_file(run, camp, controller)} --controller {spec.name}"
-    if spec.variant:
-        cmd += f" --variant {spec.variant}"
+    cmd = run_command(Path(out) / scenario_file(run, camp, controller), camp, controller)
     return cmd + f" --out out/{camp.name}-run-{run:06d}-{_safe(controller)}"
 
 

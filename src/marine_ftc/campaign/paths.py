@@ -69,6 +69,16 @@ def set_path(root: dict, path: str, value) -> None:
     node[last] = list(value) if isinstance(value, tuple) else value
 
 
+def get_path(root, path: str, default=None):
+    """The value at ``path`` in nested dicts/lists (the object itself, not a copy), or
+    ``default`` where the path does not exist."""
+    try:
+        node, last = _locate(root, parse_path(path))
+    except KeyError:
+        return default
+    return node[last]
+
+
 def _join(tokens) -> str:
     out = ""
     for t in tokens:

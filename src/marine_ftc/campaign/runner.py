@@ -27,6 +27,7 @@ from marine_ftc.campaign.executors import (
     _cpu_count,
     make_chunks,
 )
+from marine_ftc.campaign.paths import get_path
 from marine_ftc.campaign.plan import CampaignPlan, campaign_spec
 from marine_ftc.campaign.plots import write_plots
 from marine_ftc.campaign.report import _json_value
@@ -67,12 +68,6 @@ def _changed_keys(a, b, prefix: str = "") -> list[str]:
     return [] if a == b else [prefix]
 
 
-def _at(d, path: str):
-    for k in path.split("."):
-        d = d.get(k) if isinstance(d, dict) else None
-    return d
-
-
 def _new_rows_on_the_stored_base(camp: Campaign, stored: dict, changed: list[str], base: dict,
                                  today: dict) -> list[str]:
     """A note per controller added on this resume whose own section has keys where the stored
@@ -89,7 +84,7 @@ def _new_rows_on_the_stored_base(camp: Campaign, stored: dict, changed: list[str
         own = [k for k in changed if k.startswith(section)
                and not any(k == s or k.startswith(s + ".") for s in c.set)]
         if own:
-            shown = ", ".join(f"{k} = {json.dumps(_at(base, k))} (today {json.dumps(_at(today, k))})"
+            shown = ", ".join(f"{k} = {json.dumps(get_path(base, k))} (today {json.dumps(get_path(today, k))})"
                               for k in own[:3])
             more = f" and {len(own) - 3} more" if len(own) > 3 else ""
             notes.append(f"'{c.key}' is new here: its rows run the stored base's {shown}{more}, not "

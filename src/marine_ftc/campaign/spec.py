@@ -22,7 +22,7 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from marine_ftc.campaign.paths import _flatten, overlaps, parse_path
+from marine_ftc.campaign.paths import _flatten, get_path, overlaps, parse_path
 from marine_ftc.config.controllers import current_path, name_problem
 from marine_ftc.config.scenario import Scenario
 from marine_ftc.errors import ConfigError
@@ -527,12 +527,9 @@ def _before_key(path: str, defaults: dict) -> tuple[bool, Any]:
     parts = path.split(".")
     if parts[:2] == ["controller", "pefc_fa"]:
         parts = ["controller", "pefc", *parts[2:]]
-    node: Any = defaults
-    for key in parts[:-1]:
-        node = node.get(key) if isinstance(node, dict) else None
-    if isinstance(node, dict) and parts[-1] in node:
-        return True, node[parts[-1]]
-    return False, None
+    missing = object()
+    value = get_path(defaults, ".".join(parts), missing)
+    return (False, None) if value is missing else (True, value)
 
 
 def later_keys_as_before(base: dict) -> dict:
@@ -546,10 +543,8 @@ def later_keys_as_before(base: dict) -> dict:
     for path in _LATER_SCENARIO_PATHS:
         if not path.startswith("controller.pefc_fa."):
             continue
-        *parents, leaf = path.split(".")
-        node = out
-        for key in parents:
-            node = node.get(key) if isinstance(node, dict) else None
+        parent, _, leaf = path.rpartition(".")
+        node = get_path(out, parent)
         if isinstance(node, dict) and leaf not in node:
             found, value = _before_key(path, defaults)
             if found:
