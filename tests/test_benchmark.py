@@ -195,7 +195,7 @@ def test_compare_regressions_and_pairs_on_a_hand_made_table():
     assert res["classes"]["infeasible"]["baseline"]["runs"] == 2
     # aofc/pefc thrust over the feasible runs: run 0 50/100 and run 1 200/200
     pair = res["paired"]["feasible"]["aofc"]["thrust_applied_total"]
-    assert pair == {"pairs": 2, "median_ratio": 0.75}
+    assert pair == {"pairs": 2, "median_ratio": 0.75, "ci95": None}  # too few for an interval
     with pytest.raises(ConfigError) as exc:
         compare_runs(df, camp, reference="nope")
     assert exc.value.field == "--reference"

@@ -1,7 +1,7 @@
 """``marine-ftc campaign``: Monte Carlo and sweeps over a scenario (see ``docs/campaigns.md``).
 
 ``marine-ftc campaign FILE.toml`` is short for ``marine-ftc campaign run FILE.toml``;
-``campaign example``, ``campaign compare DIR`` and ``campaign draw FILE RUN`` are the other
+``campaign example``, ``campaign compare DIR [DIR ...]`` and ``campaign draw FILE RUN`` are the other
 commands.  Exit codes as for the rest of the tool: 2 an invalid campaign file or option, 1 runs
 could not be executed, 130 interrupted (finished runs are kept; continue with ``--resume``).
 """
@@ -35,7 +35,7 @@ campaign_app = typer.Typer(
     add_completion=False,
     help="Monte Carlo campaigns and parameter sweeps: `campaign FILE.toml [--out DIR] "
     "[--workers N] [--scheduler ADDRESS] [--resume] [--runs N]`, `campaign example`, "
-    "`campaign compare DIR [--reference C]`, `campaign draw FILE RUN [--controller C]`; examples: "
+    "`campaign compare DIR [DIR ...] [--reference C]`, `campaign draw FILE RUN [--controller C]`; examples: "
     "`campaign example` (paper-monte-carlo), "
     "`campaign example random-faults`.",
 )
@@ -154,7 +154,11 @@ def example_cmd(
 
 @campaign_app.command("compare")
 def compare_cmd(
-    directory: Annotated[Path, typer.Argument(help="a campaign's output directory")],
+    directories: Annotated[
+        list[Path],
+        typer.Argument(help="a campaign's output directory; several are compared as one pool",
+                       metavar="DIR"),
+    ],
     reference: Annotated[
         str | None,
         typer.Option(help="controller the others are paired against (default: the first)"),
@@ -171,47 +175,82 @@ def compare_cmd(
                      "initial pose moved by 1 mm / 0.1 mrad, and say whether it is robust or "
                      "marginal (0: no re-check)"),
     ] = 0,
+    out: Annotated[
+        Path | None,
+        typer.Option(help="also write the comparison (of all the directories) to this Markdown "
+                     "file, and its figures as JSON beside it (same name, .json)"),
+    ] = None,
     workers: WorkersOption = None,
 ) -> None:
     """Print the per-controller table, survival per feasibility class, paired medians against
-    the reference controller and the regressions (runs one controller loses while another
-    holds, each with the command that reproduces it) of a campaign directory (finished or
-    not); writes the regressions' scenarios to DIR/regressions/. With --recheck N, each
-    regression is run again N times with its initial pose moved slightly (docs/campaigns.md),
-    and the summary says how many copies each controller holds."""
-    from marine_ftc.campaign import RunStore, console
-    from marine_ftc.campaign.compare import (
-        comparison_tables,
-        summarize_compared,
-        write_regression_scenarios,
-    )
+    the reference controller (each with its 95 % interval) and the regressions (runs one
+    controller loses while another holds, each with the command that reproduces it) of a
+    campaign directory (finished or not); writes the regressions' scenarios to DIR/regressions/.
+    Several directories (e.g. the same campaign on several seeds) are compared as one pool:
+    survival and paired medians over all their runs, every regression named by its campaign,
+    and a row of figures per campaign. With --recheck N, each regression is run again N times
+    with its initial pose moved slightly (docs/campaigns.md), and the summary says how many
+    copies each controller holds."""
+    import json
+
+    from marine_ftc.campaign import console
+    from marine_ftc.campaign.compare import compare_pooled, comparison_tables, pooled_markdown
+    from marine_ftc.campaign.report import _json_value
+    from marine_ftc.errors import ConfigError
+
+    try:
+        if out is not None and out.suffix != ".md":
+            raise ConfigError("--out", f"{out}: give a Markdown file name (ending in .md)")
+        parts = [_compare_one(d, reference, against, recheck, workers) for d in directories]
+        summary = parts[0]["summary"]
+        if len(parts) > 1 or out is not None:
+            pooled = compare_pooled(parts, reference, against)
+        if out is not None:
+            out.parent.mkdir(parents=True, exist_ok=True)
+            out.write_text(pooled_markdown(pooled))
+            out.with_suffix(".json").write_text(
+                json.dumps(pooled, indent=2, allow_nan=False, default=_json_value))
+    except MarineFTCError as exc:
+        fail(exc)
+    con = console()
+    for table in comparison_tables(summary if len(parts) == 1 else pooled):
+        con.print(table)
+    for p in parts:
+        typer.echo(f"{p['rows']}/{p['expected']} runs in {p['dir'] / 'runs.parquet'}")
+    if out is not None:
+        typer.echo(f"wrote {out} and {out.with_suffix('.json')}")
+
+
+def _compare_one(directory: Path, reference, against, recheck: int, workers) -> dict:
+    """One directory's comparison, as ``campaign compare DIR`` makes it (the regressions'
+    scenarios written, re-checked if asked, the summary written when it has more than the
+    report's): the part :func:`~marine_ftc.campaign.compare.compare_pooled` pools."""
+    from marine_ftc.campaign import RunStore
+    from marine_ftc.campaign.compare import summarize_compared, write_regression_scenarios
     from marine_ftc.campaign.executors import _cpu_count
     from marine_ftc.campaign.recheck import recheck_regressions
     from marine_ftc.campaign.runner import write_summary
     from marine_ftc.errors import ConfigError
 
-    try:
-        store = RunStore(directory)
-        camp = store.load_campaign()
-        if not store.has_results():
-            raise ConfigError(str(directory), "no finished runs yet")
-        df = store.consolidate()
-        n_expected = camp.n_runs * len(camp.controllers)
-        summary = summarize_compared(
-            df, camp, complete=len(df) >= n_expected, reference=reference, against=against
-        )
-        write_regression_scenarios(directory, camp, summary["regressions"])
-        if recheck:
-            recheck_regressions(camp, summary["regressions"], recheck,
-                                workers=_cpu_count() if workers is None else workers)
-        if recheck or against:
-            write_summary(directory, summary)
-    except MarineFTCError as exc:
-        fail(exc)
-    con = console()
-    for table in comparison_tables(summary):
-        con.print(table)
-    typer.echo(f"{len(df)}/{n_expected} runs in {directory / 'runs.parquet'}")
+    store = RunStore(directory)
+    camp = store.load_campaign()
+    if not store.has_results():
+        raise ConfigError(str(directory), "no finished runs yet")
+    df = store.consolidate()
+    n_expected = camp.n_runs * len(camp.controllers)
+    summary = summarize_compared(
+        df, camp, complete=len(df) >= n_expected, reference=reference, against=against
+    )
+    write_regression_scenarios(directory, camp, summary["regressions"])
+    if recheck:
+        recheck_regressions(camp, summary["regressions"], recheck,
+                            workers=_cpu_count() if workers is None else workers)
+    if recheck or against:
+        write_summary(directory, summary)
+    keys = [c.key for c in camp.controllers]
+    sel = df[df["controller"].isin(keys) & (df["run"] < camp.n_runs)] if len(df) else df
+    return {"name": str(directory), "dir": directory, "df": sel, "campaign": camp,
+            "summary": summary, "rows": len(df), "expected": n_expected}
 
 
 @campaign_app.command("draw")

@@ -95,6 +95,27 @@ def loss_figures(ok: pd.Series, bounded: pd.Series, rms: pd.Series | None,
             "lost_median": float(np.median(err)) if len(err) else None}
 
 
+#: confidence of the interval given with each paired median
+MEDIAN_CONFIDENCE = 0.95
+
+
+def median_with_interval(r: np.ndarray) -> dict:
+    """``pairs``, ``median_ratio`` and ``ci95`` of the ratios ``r``: the distribution-free
+    95 % interval of the median from the order statistics (the binomial quantile test,
+    :func:`scipy.stats.quantile_test`), no resampling, so the same table gives the same interval.
+    ``ci95`` is None when too few pairs bound it on both sides (fewer than 6)."""
+    from scipy.stats import quantile_test
+
+    r = np.asarray(r, float)
+    out = {"pairs": int(r.size), "median_ratio": float(np.median(r)) if r.size else None,
+           "ci95": None}
+    if r.size:
+        ci = quantile_test(r, p=0.5).confidence_interval(MEDIAN_CONFIDENCE)
+        if np.isfinite(ci.low) and np.isfinite(ci.high):
+            out["ci95"] = [float(ci.low), float(ci.high)]
+    return out
+
+
 def _losses(g: pd.DataFrame, threshold: float) -> dict:
     return loss_figures(g["_ok"], g["_bounded"], g.get("rms_position_error_steady"), threshold)
 
@@ -137,11 +158,7 @@ def compare_runs(df: pd.DataFrame, camp: Campaign, reference: str | None = None,
                 a = dk.loc[runs, name].astype(float).to_numpy()
                 b = ref.loc[runs, name].astype(float).to_numpy()
                 good = np.isfinite(a) & np.isfinite(b) & (b > 0)
-                r = a[good] / b[good]
-                metrics[name] = {
-                    "pairs": int(r.size),
-                    "median_ratio": float(np.median(r)) if r.size else None,
-                }
+                metrics[name] = median_with_interval(a[good] / b[good])
             entry[k] = metrics
         if entry:
             out["paired"][c] = entry
@@ -195,6 +212,55 @@ def summarize_compared(df: pd.DataFrame, camp: Campaign, complete: bool = True,
         "no feasibility column: one class, all")
     summary.update(compare_runs(sel, camp, reference, against))
     return summary
+
+
+def compare_pooled(parts: list[dict], reference: str | None = None,
+                   against: str | None = None) -> dict:
+    """Several campaigns compared as one: ``parts`` are ``{"name", "df", "campaign",
+    "summary"}`` (``summary`` that campaign's own :func:`summarize_compared`, whose regressions
+    carry their ``reproduce`` commands). Survival per class and the paired medians (with their
+    intervals) are over the runs of all of them, a pair being the same run of the same campaign;
+    the regressions name their campaign; ``campaigns`` has each one's own figures. The
+    campaigns must share the survival threshold (the pooled survival would mean nothing
+    otherwise) and each must have ``reference``."""
+    if not parts:
+        raise ConfigError("DIRECTORY", "no campaign to compare")
+    names = [p["name"] for p in parts]
+    if len(set(names)) != len(names):
+        raise ConfigError("DIRECTORY", f"a campaign is named twice ({', '.join(names)})")
+    threshold = parts[0]["campaign"].survival_threshold
+    for p in parts[1:]:
+        if p["campaign"].survival_threshold != threshold:
+            raise ConfigError(
+                "DIRECTORY",
+                f"{p['name']}: survival_threshold {p['campaign'].survival_threshold:g} m, but "
+                f"{parts[0]['name']} has {threshold:g} m; pooled survival needs one threshold")
+    frames, where, offset = [], {}, 0
+    for p in parts:
+        df = p["df"]
+        n = max(p["campaign"].n_runs, int(df["run"].max()) + 1 if len(df) else 0)
+        frames.append(df.assign(run=df["run"] + offset))
+        where.update({offset + r: (p["name"], r) for r in range(n)})
+        offset += n
+    pooled = compare_runs(pd.concat(frames, ignore_index=True), parts[0]["campaign"],
+                          reference, against)
+    own = {(p["name"], r["run"]): r for p in parts for r in p["summary"].get("regressions", [])}
+    regressions = []
+    for reg in pooled["regressions"]:
+        name, run = where[reg["run"]]
+        regressions.append({**own.get((name, run), {}), **reg, "campaign": name, "run": run})
+    if against is not None:
+        for per in pooled["against"]["classes"].values():
+            for v in per.values():
+                v["lost"] = [":".join(map(str, where[r])) for r in v["lost"]]
+                v["held"] = [":".join(map(str, where[r])) for r in v["held"]]
+    campaigns = [{"name": p["name"], "seed": p["campaign"].seed, "runs": p["campaign"].n_runs,
+                  "rows": len(p["df"]),
+                  "regressions": len(p["summary"].get("regressions", [])),
+                  "paired": p["summary"].get("paired", {})} for p in parts]
+    return {**pooled, "regressions": regressions, "campaigns": campaigns,
+            "feasibility_definition": parts[0]["summary"].get("feasibility_definition"),
+            "survival_threshold": threshold}
 
 
 def regressions_of(df: pd.DataFrame, camp: Campaign) -> list[dict]:
@@ -300,16 +366,41 @@ LOSSES_NOTE = (f"How far the lost runs went: lost far counts those lost by at le
 CLASS_HEADER = ["class", "controller", "survival [95% CI] (survived/runs)",
                 f"lost far (>= {FAR:g}x threshold)", "lost: median RMS pos. (m)"]
 PAIRED_HEADER = ["class", "controller", "pairs", *[short for _, short in PAIRED]]
+#: what the brackets of a paired median say
+INTERVAL_NOTE = ("In brackets, the 95 % interval of the median (distribution-free, from the order "
+                 "statistics: scipy.stats.quantile_test); none below 6 pairs.")
 
 
-def paired_rows(summary: dict) -> list[list[str]]:
+def median_cell(m: dict | None, interval: bool = True) -> str:
+    """``0.855 [0.817, 0.869]``: a paired median with its 95 % interval (when it has one)."""
+    if not m or m.get("median_ratio") is None:
+        return "-"
+    cell = fmt_number(m["median_ratio"])
+    ci = m.get("ci95")
+    return cell + (f" [{fmt_number(ci[0])}, {fmt_number(ci[1])}]" if interval and ci else "")
+
+
+def paired_rows(summary: dict, interval: bool = True) -> list[list[str]]:
     rows = []
     for c, per in summary.get("paired", {}).items():
         for k, metrics in per.items():
             pairs = max((m["pairs"] for m in metrics.values()), default=0)
             rows.append([c, k, str(pairs)] + [
-                fmt_number(metrics.get(name, {}).get("median_ratio")) for name, _ in PAIRED
+                median_cell(metrics.get(name), interval) for name, _ in PAIRED
             ])
+    return rows
+
+
+CAMPAIGN_HEADER = ["campaign", "seed", "runs", "regressions", *PAIRED_HEADER]
+
+
+def campaign_rows(summary: dict) -> list[list[str]]:
+    """The per-campaign rows of a pooled comparison: each campaign's paired medians."""
+    rows = []
+    for camp in summary.get("campaigns", []):
+        head = [camp["name"], str(camp["seed"]), str(camp["runs"]), str(camp["regressions"])]
+        rows += [head + row for row in paired_rows(camp, interval=False)] or [
+            head + ["-"] * len(PAIRED_HEADER)]
     return rows
 
 
@@ -328,7 +419,9 @@ def recheck_cell(reg: dict) -> str:
 def regression_header(summary: dict) -> list[str]:
     regs = summary.get("regressions", [])
     rechecked = any("recheck" in r for r in regs)
-    return [*REGRESSION_HEADER[:4], *([RECHECK_HEADER] if rechecked else []), REGRESSION_HEADER[4]]
+    pooled = ["campaign"] if "campaigns" in summary else []
+    return [*pooled, *REGRESSION_HEADER[:4], *([RECHECK_HEADER] if rechecked else []),
+            REGRESSION_HEADER[4]]
 
 
 def regression_rows(summary: dict, limit: int | None = None) -> list[list[str]]:
@@ -339,7 +432,8 @@ def regression_rows(summary: dict, limit: int | None = None) -> list[list[str]]:
         cmds = reg.get("reproduce") or {}
         cmd = "; ".join(f"`{c}`" for c in cmds.values()) or reg.get("scenario", "")
         extra = [recheck_cell(reg) if "recheck" in reg else "-"] if rechecked else []
-        rows.append([str(reg["run"]), reg["class"], ", ".join(reg["lost"]),
+        pooled = [str(reg.get("campaign", ""))] if "campaigns" in summary else []
+        rows.append([*pooled, str(reg["run"]), reg["class"], ", ".join(reg["lost"]),
                      ", ".join(reg["held"]), *extra, cmd])
     return rows
 
@@ -366,11 +460,16 @@ def compare_markdown(summary: dict, limit: int = 100) -> list[str]:
         lines += [summary["feasibility_definition"] + ".", ""]
     lines += [LOSSES_NOTE, "", *_md_table(CLASS_HEADER, class_rows(summary)), ""]
     ref = summary.get("reference")
+    same = "the same run of the same campaign" if "campaigns" in summary else "same run index"
     lines += [f"## Paired against `{ref}`", "",
-              f"Median over runs of (controller / {ref}), same run index; pairs where both "
-              "runs are bounded.", ""]
+              f"Median over runs of (controller / {ref}), {same}; pairs where both runs are "
+              f"bounded. {INTERVAL_NOTE}", ""]
     rows = paired_rows(summary)
     lines += [*_md_table(PAIRED_HEADER, rows), ""] if rows else ["No other controller.", ""]
+    if "campaigns" in summary:
+        lines += ["## Per campaign", "",
+                  "Each campaign's own paired medians and its count of regressions.", "",
+                  *_md_table(CAMPAIGN_HEADER, campaign_rows(summary)), ""]
     if "against" in summary:
         c = summary["against"]["controller"]
         lines += [f"## Against `{c}`", "",
@@ -392,6 +491,18 @@ def compare_markdown(summary: dict, limit: int = 100) -> list[str]:
     return lines
 
 
+def pooled_markdown(summary: dict) -> str:
+    """The Markdown of a pooled comparison (:func:`compare_pooled`)."""
+    camps = summary.get("campaigns", [])
+    runs = sum(c["runs"] for c in camps)
+    lines = ["# Campaigns compared", "",
+             f"{len(camps)} campaigns, {runs} runs each controller: "
+             + ", ".join(f"{c['name']} (seed {c['seed']})" for c in camps) + ".", "",
+             f"Survival threshold {summary['survival_threshold']:g} m (steady RMS position "
+             "error).", "", *compare_markdown(summary)]
+    return "\n".join(lines).rstrip("\n") + "\n"
+
+
 def compared_markdown(summary: dict) -> str:
     """summary.md: the report's Markdown followed by the comparison sections."""
     return summary_markdown(summary).rstrip("\n") + "\n\n" + "\n".join(compare_markdown(summary))
@@ -401,7 +512,8 @@ def comparison_tables(summary: dict, limit: int = 30) -> list:
     """Rich tables for ``campaign compare``: per controller, per class, paired, regressions."""
     from rich.table import Table
 
-    tables = [compare_table(summary)]
+    pooled = "campaigns" in summary
+    tables = [] if pooled else [compare_table(summary)]
     if "classes" not in summary:
         return tables
     caption = ". ".join(x for x in (summary.get("feasibility_definition"), LOSSES_NOTE) if x)
@@ -415,10 +527,17 @@ def comparison_tables(summary: dict, limit: int = 30) -> list:
     if rows:
         ref = summary["reference"]
         t = Table(title=f"paired against {ref}: median of (controller / {ref}) over runs both "
-                  "keep bounded")
+                  "keep bounded" + (", all campaigns" if pooled else ""), caption=INTERVAL_NOTE)
         for j, h in enumerate(PAIRED_HEADER):
             t.add_column(h, justify="left" if j < 2 else "right")
         for row in rows:
+            t.add_row(*row)
+        tables.append(t)
+    if pooled:
+        t = Table(title="per campaign: its own paired medians and regressions")
+        for j, h in enumerate(CAMPAIGN_HEADER):
+            t.add_column(h, justify="left" if j in (0, 4, 5) else "right")
+        for row in campaign_rows(summary):
             t.add_row(*row)
         tables.append(t)
     if "against" in summary:
