@@ -513,6 +513,9 @@ _LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.fallback_aofc.refere
                                for c in ("pefc", "pefc_fa"))
 # the escape back to AOFC's law (docs/pefc_fa.md, twenty-first session)
 _LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.fallback_aofc_escape_back" for c in ("pefc", "pefc_fa"))
+# the probing re-test (docs/pefc_fa.md, twenty-second session)
+_LATER_SCENARIO_PATHS += tuple(f"controller.{c}.fault_aware.{k}" for c in ("pefc", "pefc_fa")
+                               for k in ("retest_probe", "retest_probe_time", "retest_probe_level"))
 
 
 def _default_scenario_dump() -> dict:

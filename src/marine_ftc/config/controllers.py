@@ -313,6 +313,19 @@ class FaultAwareConfig(BaseModel):
     latch_retest: bool = Field(
         default=False, description="re-admit a latched thruster every retest_period s (it re-latches if still dead)")
     retest_period: float = Field(default=10.0, gt=0, description="s a thruster stays latched before a re-test")
+    retest_probe: float = Field(
+        default=0.0, ge=0,
+        description="N, > 0: a re-test probes the latched thruster instead of re-admitting it on trust: for "
+        "retest_probe_time it is commanded +-this (a square wave) while the other thrusters make up the force "
+        "it would give if healthy, and it is re-admitted only if its identified effectiveness has reached "
+        "retest_probe_level by the end (docs/pefc_fa.md, \"The probing re-test\") (0: re-admitted on trust, "
+        "zeta 1)")
+    retest_probe_time: float = Field(
+        default=1.0, gt=0, description="s, how long a probing re-test commands the latched thruster")
+    retest_probe_level: float = Field(
+        default=0.3, gt=0, le=1,
+        description="identified effectiveness at the end of a probing re-test from which the thruster is "
+        "re-admitted (with that estimate, not 1)")
     fallback: bool = Field(
         default=False,
         description="pseudo-inverse allocation (PEFC's) while the tracking error says the model is wrong")
@@ -543,6 +556,21 @@ class PEFCConfig(_RenamedKeys):
             out.append(("fault_aware.fallback_aofc_escape",
                         f"must be 0 (off) or >= 1: below 1 x the thresholds the fallback would not have started "
                         f"(got {escape})"))
+        fa = self.fault_aware
+        if fa.retest_probe > 0 and not (fa.latch_retest and fa.dead_latch and fa.allocation
+                                        and fa.identification):
+            out.append(("fault_aware.retest_probe",
+                        "a probing re-test re-tests latched thrusters through the fault-aware allocation: "
+                        "needs fault_aware.latch_retest, dead_latch, allocation and identification on "
+                        f"(got retest_probe {fa.retest_probe})"))
+        if fa.retest_probe > 0 and fa.retest_probe_time < 4.0 * sample_time:
+            out.append(("fault_aware.retest_probe_time",
+                        f"must be at least four controller samples ({4.0 * sample_time:g} s): the probe is a "
+                        f"square wave of four half periods (got {fa.retest_probe_time})"))
+        if fa.retest_probe > 0 and fa.retest_probe_level <= fa.zeta_dead:
+            out.append(("fault_aware.retest_probe_level",
+                        f"must be above zeta_dead ({fa.zeta_dead}): a thruster re-admitted below it is latched "
+                        f"again at once (got {fa.retest_probe_level})"))
         back = self.fault_aware.fallback_aofc_escape_back
         if back > 0 and (back < 1 or back <= escape):
             out.append(("fault_aware.fallback_aofc_escape_back",

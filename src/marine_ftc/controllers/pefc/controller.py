@@ -95,6 +95,9 @@ def _fault_aware_values(fa: FaultAwareConfig, ts: float) -> dict[str, object]:
         "fa_fb_aofc_escape": fa.fallback_aofc_escape,
         "fa_fb_aofc_escape_rate": fa.fallback_aofc_escape_rate,
         "fa_fb_aofc_escape_back": fa.fallback_aofc_escape_back,
+        "fa_retest_probe": fa.retest_probe,
+        "fa_retest_probe_samples": max(4.0, float(round(fa.retest_probe_time / ts))),
+        "fa_retest_probe_level": fa.retest_probe_level,
         "fa_fb_aofc_escape_transient": _flag(fa.fallback_aofc_escape_transient),
         "fa_aofc_without_preview": _flag(fa.fallback_aofc_without_preview),
         "fa_fb_capability_aofc": _flag((fa.fallback_law if fa.fallback_capability_law == "same"

@@ -163,11 +163,26 @@ def effective_zeta(p, s, zeta_eff):
     latch_age = view(s, S.latch_age)
     own_age = view(s, S.own_change_age)
     window = value(p, P.fa_latch_excitation_samples)
+    probe = value(p, P.fa_retest_probe)
+    probe_left = view(s, S.probe_left)
     for i in range(n):
-        if use_retest and latched[i] > 0.0:  # re-test: back on probation, optimistic
+        if use_retest and latched[i] > 0.0 and probe_left[i] > 0.0:  # a probing re-test runs
+            probe_left[i] -= 1.0
+            if probe_left[i] == 0.0:  # its verdict: the identified effectiveness
+                if rls_theta[i] >= value(p, P.fa_retest_probe_level):
+                    zeta_seen = rls_theta[i]
+                    readmit(p, s, i)
+                    rls_theta[i] = zeta_seen
+                else:
+                    latch_age[i] = 0.0
+        elif use_retest and latched[i] > 0.0:  # re-test: back on probation, optimistic
             latch_age[i] += 1.0
             if latch_age[i] >= value(p, P.fa_retest_samples):
-                readmit(p, s, i)
+                if probe > 0.0:  # ... or only once a probe has shown it works
+                    probe_left[i] = value(p, P.fa_retest_probe_samples)
+                    fresh_covariance(p, s, i)
+                else:
+                    readmit(p, s, i)
         zeta_eff[i] = max(rls_theta[i], value(p, P.fa_zeta_floor))
         if use_latch and latched[i] == 0.0:
             if rls_theta[i] < value(p, P.fa_zeta_dead):
@@ -186,19 +201,38 @@ def readmit(p, s, i):
     """Thruster ``i`` back in the allocation as healthy (``zeta_id = 1``) with a fresh RLS
     covariance for its effectiveness, so that a still-dead thruster is identified (and latched)
     again within ``latch_time`` and a recovered one stays."""
-    n = int(value(p, HP.n))
-    m_id = n + 3
     rls_theta = view(s, S.rls_theta)
-    rls_P = view(s, S.rls_P).reshape((m_id, m_id))
     view(s, S.latched)[i] = 0.0
     view(s, S.latch_count)[i] = 0.0
     view(s, S.latch_age)[i] = 0.0
     view(s, S.lead_hold)[i] = value(p, P.fa_latch_samples)  # the lead's memory: on trust, not evidence
     rls_theta[i] = 1.0
+    fresh_covariance(p, s, i)
+
+
+@njit(cache=True)
+def fresh_covariance(p, s, i):
+    """Thruster ``i``'s effectiveness estimate starts afresh: its RLS covariance row and column
+    zero but for ``p0`` on the diagonal (no correlation with the others or the bias)."""
+    n = int(value(p, HP.n))
+    m_id = n + 3
+    rls_P = view(s, S.rls_P).reshape((m_id, m_id))
     for j in range(m_id):
         rls_P[i, j] = 0.0
         rls_P[j, i] = 0.0
     rls_P[i, i] = value(p, P.fa_p0)
+
+
+@njit(cache=True)
+def probe_value(p, s, i):
+    """The command of a probing re-test of thruster ``i`` this sample: ``+-fa_retest_probe``, the
+    sign flipping every quarter of the probe (0 when none runs)."""
+    left = view(s, S.probe_left)[i]
+    if left <= 0.0 or view(s, S.latched)[i] == 0.0:
+        return 0.0
+    total = value(p, P.fa_retest_probe_samples)
+    quarter = int(4.0 * (total - left) / total)
+    return value(p, P.fa_retest_probe) * (1.0 if quarter % 2 == 0 else -1.0)
 
 
 @njit(cache=True)
@@ -328,13 +362,16 @@ def update_every_sample(s, law, events):
 
 
 @njit(cache=True)
-def hold_latched_at_zero(s):
-    """A latched (dead) thruster is commanded 0, whatever the trigger holds."""
+def hold_latched_at_zero(p, s):
+    """A latched (dead) thruster is commanded 0, whatever the trigger holds -- but for the
+    probe of a probing re-test (:func:`probe_value`), held as it is, past the trigger."""
     held = view(s, S.theta_held)
     latched = view(s, S.latched)
+    theta_max = view(p, HP.theta_max)
     for i in range(held.shape[0]):
         if latched[i] > 0.0:
-            held[i] = 0.0
+            v = probe_value(p, s, i)
+            held[i] = log_projection_inverse(v, theta_max[i]) if v != 0.0 else 0.0
 
 
 @njit(cache=True)
@@ -358,10 +395,26 @@ def fault_aware_allocation(p, s, zeta_eff, tau, law):
     limit = value(p, P.fa_direction_samples)
     if direction and limit > 0.0 and run[0] >= limit:
         direction = False
-    status = allocate_fault_aware(g, zeta_eff, tau, theta_max, prio, value(p, P.fa_zeta_dead),
+    probing = False
+    demand = tau
+    if value(p, P.fa_retest_probe) > 0.0:  # the others make up what a probed thruster gives if healthy
+        for i in range(n):
+            v = probe_value(p, s, i)
+            if v != 0.0:
+                if not probing:
+                    demand = tau.copy()
+                    probing = True
+                for a in range(3):
+                    demand[a] -= g[a, i] * v
+    status = allocate_fault_aware(g, zeta_eff, demand, theta_max, prio, value(p, P.fa_zeta_dead),
                                   thr, value(p, P.fa_l2_weight), direction,
                                   value(p, P.fa_direction_min))
     run[0] = run[0] + 1.0 if status == 1 else 0.0
+    if probing:
+        for i in range(n):
+            v = probe_value(p, s, i)
+            if v != 0.0:
+                thr[i] = v
     for i in range(n):
         law[i] = log_projection_inverse(min(max(thr[i], -theta_max[i]), theta_max[i]), theta_max[i])
     return status

@@ -148,7 +148,7 @@ def pefc_step(p, s, t, x, ref, cmd, diag):
     else:
         n_ev = event_trigger(p, s, law, events, first)  # Eqs. 47-48
     if identification and not fallback:
-        hold_latched_at_zero(s)
+        hold_latched_at_zero(p, s)
     projection(p, s, cmd)  # Eq. 15
     a_model = np.zeros(3)
     observer_input(p, s, x, zeta_eff, a_model)

@@ -78,6 +78,9 @@ PEFC_PARAMS, PEFC_STATE, PEFC_DIAG = controller_layouts(
               "law (0: never)"),
         Field("fa_fb_aofc_escape_rate", 1, "|r - r_d|, rad/s, at which an AOFC fallback turns to the pefc law "
               "(0: never)"),
+        Field("fa_retest_probe", 1, "N, a probing re-test's square-wave amplitude (0: re-admission on trust)"),
+        Field("fa_retest_probe_samples", 1, "samples of a probing re-test"),
+        Field("fa_retest_probe_level", 1, "identified effectiveness that re-admits a probed thruster"),
         Field("fa_fb_aofc_escape_back", 1, "x the fallback thresholds at which a fallback handed to the pefc "
               "law hands back to AOFC's law for good (0: never)"),
         Field("fa_fb_aofc_escape_transient", 1, "1: with an escape, a fallback started in the start transient "
@@ -125,6 +128,7 @@ PEFC_PARAMS, PEFC_STATE, PEFC_DIAG = controller_layouts(
         Field("latched", "n", "PEFC-FA: 1 for a thruster dropped as dead", default=0.0),
         Field("applied_before", "n", "PEFC-FA: applied command one sample earlier", default=0.0),
         Field("latch_age", "n", "PEFC-FA: samples since the latch", default=0.0),
+        Field("probe_left", "n", "PEFC-FA: samples left in a probing re-test (0: none)", default=0.0),
         Field("own_change_age", "n", "PEFC-FA: samples since the thruster's own command changed by "
               "excitation_min", default=0.0),
         Field("fb_active", 1, "PEFC-FA: 1 while the pseudo-inverse fallback runs", default=0.0),
