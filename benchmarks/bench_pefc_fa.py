@@ -115,6 +115,8 @@ ABLATION = (
     ("line of sight over 5 m, no turn limit (sixteenth to nineteenth sessions)",
      {"fault_aware.fallback_aofc_lag_lookahead": 5.0, "fault_aware.fallback_aofc_lag_turn_max": 0.0}),
     ("line of sight without its turn limit", {"fault_aware.fallback_aofc_lag_turn_max": 0.0}),
+    # the probing re-test (docs/pefc_fa.md, "The probing re-test", twenty-second session)
+    ("re-test on trust, no probe (before the twenty-second session)", {"fault_aware.retest_probe": 0.0}),
     ("AOFC fallback's disturbance compensation (on)", {"fault_aware.fallback_aofc_disturbance": 1.0}),
     # yaw first in the AOFC fallback's saturation (docs/pefc_fa.md, "Yaw first", eighteenth session)
     ("AOFC fallback's yaw first from 0.1-0.3 rad (on)", {"fault_aware.fallback_aofc_yaw_first": [0.1, 0.3]}),

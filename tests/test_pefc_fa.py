@@ -802,8 +802,11 @@ def test_the_capability_fallback_ends_only_once_three_thrusters_regain_the_end_l
     t, on, ds = run(0.3)
     assert _first(t, on, 50.0) == t0  # the start is the same
     assert on[(t >= t0) & (t < 100.0)].all()
-    assert not on[t > 110.0].any()
-    assert np.abs(ds["command"].values[t > 110.0, 1]).mean() > 20.0  # T2 used again
+    # after the recovery at 100 s: T2 re-admitted within a re-test period and its probe (10 + 1
+    # s), then the fallback's hold (5 s)
+    back = 100.0 + 10.0 + 1.0 + 5.0
+    assert not on[t > back + 0.5].any()
+    assert np.abs(ds["command"].values[t > back + 0.5, 1]).mean() > 20.0  # T2 used again
 
 
 def test_a_thruster_held_at_one_command_is_not_latched_on_its_estimate():

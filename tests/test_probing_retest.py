@@ -78,7 +78,8 @@ def test_a_probe_that_finds_the_thruster_dead_keeps_it_latched_with_no_full_read
     # and it is latched (or probed) for most of the run after the latch; on trust, each re-test
     # hands it a full share of the thrust until it is latched again
     amplitude = 30.0
-    on_trust = simulate(_paper(**{"simulation.duration": 80.0}), controller="pefc-fa").dataset
+    on_trust = simulate(_paper(**{"simulation.duration": 80.0, PROBE: 0.0}),
+                        controller="pefc-fa").dataset
     probed = simulate(_paper(**{"simulation.duration": 80.0, PROBE: amplitude}),
                       controller="pefc-fa").dataset
     t = probed["time"].values
@@ -90,9 +91,20 @@ def test_a_probe_that_finds_the_thruster_dead_keeps_it_latched_with_no_full_read
     assert np.all(np.abs(probed["command"].values[(lat == 1.0), 2]) <= amplitude + 1e-9)
 
 
+def test_without_the_retest_the_probe_changes_nothing():
+    # the probe is how a re-test tests: with latch_retest off the latch is permanent either way
+    over = {"simulation.duration": 70.0, "controller.pefc_fa.fault_aware.latch_retest": False}
+    a = simulate(_paper(**{**over, PROBE: 0.0}), controller="pefc-fa").dataset
+    b = simulate(_paper(**{**over, PROBE: 30.0}), controller="pefc-fa").dataset
+    t = a["time"].values
+    assert a["diag_latched_3"].values[t > 45].min() == 1.0
+    for name in ("x", "y", "psi", "command", "thrust_applied"):
+        np.testing.assert_array_equal(a[name].values, b[name].values)
+
+
 def test_the_probe_changes_nothing_while_no_thruster_is_latched():
     over = {"simulation.duration": 30.0, "faults": []}
-    a = simulate(_paper(**over), controller="pefc-fa").dataset
+    a = simulate(_paper(**{**over, PROBE: 0.0}), controller="pefc-fa").dataset
     b = simulate(_paper(**{**over, PROBE: 30.0}), controller="pefc-fa").dataset
     assert np.all(a["diag_latched_3"].values == 0.0)
     for name in ("x", "y", "psi", "command", "thrust_applied"):
@@ -102,7 +114,6 @@ def test_the_probe_changes_nothing_while_no_thruster_is_latched():
 @pytest.mark.parametrize(
     ("over", "field"),
     [
-        ({PROBE: 30.0, "controller.pefc_fa.fault_aware.latch_retest": False}, "retest_probe"),
         ({PROBE: 30.0, "controller.pefc_fa.fault_aware.retest_probe_time": 0.02}, "retest_probe_time"),
         ({PROBE: 30.0, "controller.pefc_fa.fault_aware.retest_probe_level": 0.01}, "retest_probe_level"),
         ({PROBE: -1.0}, "retest_probe"),

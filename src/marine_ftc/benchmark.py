@@ -51,12 +51,13 @@ from marine_ftc.report.html import Figure, Section, write_html
 from marine_ftc.scenario import builtin_scenario
 
 #: the suite's version: bump it with any change of what follows (parts, draws, thresholds)
-SUITE_VERSION = "8"  # 2: pefc-fa's defaults of issue 10; 3: its yaw delta and direction-keeping saturation;
+SUITE_VERSION = "9"  # 2: pefc-fa's defaults of issue 10; 3: its yaw delta and direction-keeping saturation;
 # 4: its fallback on the identified capability, on AOFC's law with the yaw-rate escape; 5: its
 # 1.2 s reference preview and AOFC's own gains in that fallback; 6: the fallback's end level 0.4 and
 # the latch's 2 s excitation window; 7: the AOFC fallback on the preview again
 # (fallback_aofc_without_preview = false); 8: the lag's line of sight over 3 m, its turn limited
-# to 0.3 rad (fallback_aofc_lag_lookahead, fallback_aofc_lag_turn_max). SUITE_IDENTITIES does
+# to 0.3 rad (fallback_aofc_lag_lookahead, fallback_aofc_lag_turn_max); 9: the probing re-test
+# of a latched thruster (retest_probe = 30 N). SUITE_IDENTITIES does
 # not see a changed default of a key in campaign.spec._LATER_SCENARIO_PATHS (such keys are
 # dropped at their defaults), so a flipped default is a bump by hand
 #: controllers every scorecard carries, beside the ones named

@@ -318,7 +318,8 @@ class FaultAwareConfig(BaseModel):
         description="N, > 0: a re-test probes the latched thruster instead of re-admitting it on trust: for "
         "retest_probe_time it is commanded +-this (a square wave) while the other thrusters make up the force "
         "it would give if healthy, and it is re-admitted only if its identified effectiveness has reached "
-        "retest_probe_level by the end (docs/pefc_fa.md, \"The probing re-test\") (0: re-admitted on trust, "
+        "retest_probe_level by the end; how a re-test tests, so it acts only with latch_retest (and the "
+        "fault-aware allocation) on (docs/pefc_fa.md, \"The probing re-test\") (0: re-admitted on trust, "
         "zeta 1)")
     retest_probe_time: float = Field(
         default=1.0, gt=0, description="s, how long a probing re-test commands the latched thruster")
@@ -557,12 +558,6 @@ class PEFCConfig(_RenamedKeys):
                         f"must be 0 (off) or >= 1: below 1 x the thresholds the fallback would not have started "
                         f"(got {escape})"))
         fa = self.fault_aware
-        if fa.retest_probe > 0 and not (fa.latch_retest and fa.dead_latch and fa.allocation
-                                        and fa.identification):
-            out.append(("fault_aware.retest_probe",
-                        "a probing re-test re-tests latched thrusters through the fault-aware allocation: "
-                        "needs fault_aware.latch_retest, dead_latch, allocation and identification on "
-                        f"(got retest_probe {fa.retest_probe})"))
         if fa.retest_probe > 0 and fa.retest_probe_time < 4.0 * sample_time:
             out.append(("fault_aware.retest_probe_time",
                         f"must be at least four controller samples ({4.0 * sample_time:g} s): the probe is a "
@@ -632,9 +627,10 @@ def pefc_fa_defaults() -> PEFCConfig:
     lookahead, by at most 0.3 rad, while the lateral thrust lags ("The lag's line of sight", "A
     shorter line of sight with a turn limit"), and starting at half its
     error thresholds once the allocation has been out of reach for 0.3 s ("The infeasibility
-    start"); a 1.2 s preview of the reference (docs/pefc_fa.md, "Reference preview"); and a latch
+    start"); a 1.2 s preview of the reference (docs/pefc_fa.md, "Reference preview"); a latch
     that counts only samples within 2 s of a thruster's own command change (docs/pefc_fa.md, "The
-    capability fallback's end level")."""
+    capability fallback's end level"), whose re-test probes the latched thruster with +-30 N
+    before re-admitting it (docs/pefc_fa.md, "The probing re-test")."""
     return PEFCConfig(
         delta=(3000.0, 2500.0, 8000.0),
         reference_preview=1.2,
@@ -650,7 +646,7 @@ def pefc_fa_defaults() -> PEFCConfig:
                                      fallback_infeasible=0.5, fallback_aofc_escape_transient=False,
                                      fallback_aofc_without_preview=False, fallback_aofc_lead_memory=4.0,
                                      fallback_aofc_lag_lookahead=3.0,
-                                     fallback_aofc_lag_turn_max=0.3))
+                                     fallback_aofc_lag_turn_max=0.3, retest_probe=30.0))
 
 
 # ----------------------------------------------------------------------------- the section

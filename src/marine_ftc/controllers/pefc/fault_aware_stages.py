@@ -226,9 +226,10 @@ def fresh_covariance(p, s, i):
 @njit(cache=True)
 def probe_value(p, s, i):
     """The command of a probing re-test of thruster ``i`` this sample: ``+-fa_retest_probe``, the
-    sign flipping every quarter of the probe (0 when none runs)."""
+    sign flipping every quarter of the probe (0 when none runs, and without the fault-aware
+    allocation, which makes up the probed thruster's force)."""
     left = view(s, S.probe_left)[i]
-    if left <= 0.0 or view(s, S.latched)[i] == 0.0:
+    if left <= 0.0 or view(s, S.latched)[i] == 0.0 or not flag(p, P.fa_allocation):
         return 0.0
     total = value(p, P.fa_retest_probe_samples)
     quarter = int(4.0 * (total - left) / total)
