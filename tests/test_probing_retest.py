@@ -126,3 +126,27 @@ def test_check_and_run_refuse_a_probe_that_cannot_work(tmp_path, over, field):
     for k, v in over.items():
         set_path(d, k, v)
     assert_check_and_run_refuse(tmp_path, d, f"controller.pefc_fa.fault_aware.{field}")
+
+
+def test_a_probe_left_running_by_a_readmission_elsewhere_is_dropped():
+    # a fallback's restart clears every latch mid-probe: the thruster's probe must not resume,
+    # with its old count, at its next latch
+    from support import field_start, packed_pefc_fa
+
+    from marine_ftc.controllers.pefc.fault_aware_stages import effective_zeta, probe_value
+    from marine_ftc.controllers.pefc.layout import PEFC_STATE
+
+    S = PEFC_STATE.Index
+    p, s = packed_pefc_fa(retest_probe=30.0)
+    left, latched = field_start(s, S.probe_left), field_start(s, S.latched)
+    s[latched + 2] = 1.0
+    s[left + 2] = 40.0  # thruster 3 latched and probing
+    assert probe_value(p, s, 2) != 0.0
+    zeta_eff = np.ones(4)
+    effective_zeta(p, s, zeta_eff)
+    assert s[left + 2] == 39.0 and zeta_eff[2] == 0.0  # counting down, still out of the allocation
+    s[latched + 2] = 0.0  # re-admitted by a restart
+    effective_zeta(p, s, zeta_eff)
+    assert s[left + 2] == 0.0
+    s[latched + 2] = 1.0  # latched again: no probe until a re-test period has passed
+    assert probe_value(p, s, 2) == 0.0

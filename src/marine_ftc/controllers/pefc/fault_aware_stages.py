@@ -166,6 +166,8 @@ def effective_zeta(p, s, zeta_eff):
     probe = value(p, P.fa_retest_probe)
     probe_left = view(s, S.probe_left)
     for i in range(n):
+        if latched[i] == 0.0:  # re-admitted otherwise (a fallback's restart): no probe left running
+            probe_left[i] = 0.0
         if use_retest and latched[i] > 0.0 and probe_left[i] > 0.0:  # a probing re-test runs
             probe_left[i] -= 1.0
             if probe_left[i] == 0.0:  # its verdict: the identified effectiveness
