@@ -14,7 +14,9 @@ and 0.1 mrad (:func:`marine_ftc.campaign.recheck.perturbed_scenario`, the copies
 compare --recheck``); survival as in a campaign (bounded, steady RMS position < 0.5 m).
 
 ``--set fault_aware.forgetting=0.99`` (repeatable; dotted key under the controller's section,
-JSON value) measures a variant, on top of today's defaults. The nineteenth session's defaults are
+JSON value) measures a variant, on top of today's defaults. The twentieth and twenty-first
+sessions' defaults are ``--set fault_aware.retest_probe=0`` (docs/pefc_fa.md, "The probing
+re-test"); the nineteenth session's add
 ``--set fault_aware.fallback_aofc_lag_lookahead=5 --set fault_aware.fallback_aofc_lag_turn_max=0``
 (docs/pefc_fa.md, "A shorter line of sight with a turn limit"); the sixteenth to eighteenth sessions'
 add ``--set fault_aware.fallback_aofc_without_preview=true`` (docs/pefc_fa.md, "The AOFC

@@ -192,6 +192,6 @@ def test_compare_of_several_directories_refuses_bad_options(tmp_path, extra, fie
     assert r.exit_code == 2, r.output
     assert r.output.startswith(f"error: {field}"), r.output
     assert "Traceback" not in r.output
-    for dirs in ([one, one.parent / "missing"], [one, one]):
+    for dirs in ([one, one.parent / "missing"], [one, one], [one, one.parent / "." / one.name]):
         r = CliRunner().invoke(app, ["campaign", "compare", *map(str, dirs)])
         assert r.exit_code == 2 and r.output.startswith("error: "), r.output

@@ -201,6 +201,11 @@ def compare_cmd(
     try:
         if out is not None and out.suffix != ".md":
             raise ConfigError("--out", f"{out}: give a Markdown file name (ending in .md)")
+        seen: dict[Path, Path] = {}
+        for d in directories:  # one directory twice (also as out/a and out/a/) would count twice
+            if d.resolve() in seen:
+                raise ConfigError("DIRECTORY", f"{d} is the directory {seen[d.resolve()]} again")
+            seen[d.resolve()] = d
         parts = [_compare_one(d, reference, against, recheck, workers) for d in directories]
         summary = parts[0]["summary"]
         if len(parts) > 1 or out is not None:
