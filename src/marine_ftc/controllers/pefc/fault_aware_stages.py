@@ -168,23 +168,24 @@ def effective_zeta(p, s, zeta_eff):
     for i in range(n):
         if latched[i] == 0.0:  # re-admitted otherwise (a fallback's restart): no probe left running
             probe_left[i] = 0.0
-        if use_retest and latched[i] > 0.0 and probe_left[i] > 0.0:  # a probing re-test runs
-            probe_left[i] -= 1.0
-            if probe_left[i] == 0.0:  # its verdict: the identified effectiveness
-                if rls_theta[i] >= value(p, P.fa_retest_probe_level):
-                    zeta_seen = rls_theta[i]
-                    readmit(p, s, i)
-                    rls_theta[i] = zeta_seen
-                else:
-                    latch_age[i] = 0.0
-        elif use_retest and latched[i] > 0.0:  # re-test: back on probation, optimistic
-            latch_age[i] += 1.0
-            if latch_age[i] >= value(p, P.fa_retest_samples):
-                if probe > 0.0:  # ... or only once a probe has shown it works
-                    probe_left[i] = value(p, P.fa_retest_probe_samples)
-                    fresh_covariance(p, s, i)
-                else:
-                    readmit(p, s, i)
+        if use_retest and latched[i] > 0.0:
+            if probe_left[i] > 0.0:  # a probing re-test runs
+                probe_left[i] -= 1.0
+                if probe_left[i] == 0.0:  # its verdict: the identified effectiveness
+                    if rls_theta[i] >= value(p, P.fa_retest_probe_level):
+                        zeta_seen = rls_theta[i]
+                        readmit(p, s, i)
+                        rls_theta[i] = zeta_seen
+                    else:
+                        latch_age[i] = 0.0
+            else:  # re-test: back on probation, optimistic
+                latch_age[i] += 1.0
+                if latch_age[i] >= value(p, P.fa_retest_samples):
+                    if probe > 0.0:  # ... or only once a probe has shown it works
+                        probe_left[i] = value(p, P.fa_retest_probe_samples)
+                        fresh_covariance(p, s, i)
+                    else:
+                        readmit(p, s, i)
         zeta_eff[i] = max(rls_theta[i], value(p, P.fa_zeta_floor))
         if use_latch and latched[i] == 0.0:
             if rls_theta[i] < value(p, P.fa_zeta_dead):
@@ -398,26 +399,26 @@ def fault_aware_allocation(p, s, zeta_eff, tau, law):
     limit = value(p, P.fa_direction_samples)
     if direction and limit > 0.0 and run[0] >= limit:
         direction = False
+    probes = np.zeros(n)  # each thruster's probe this sample (0: none)
     probing = False
-    demand = tau
-    if value(p, P.fa_retest_probe) > 0.0:  # the others make up what a probed thruster gives if healthy
+    if value(p, P.fa_retest_probe) > 0.0:
         for i in range(n):
-            v = probe_value(p, s, i)
-            if v != 0.0:
-                if not probing:
-                    demand = tau.copy()
-                    probing = True
-                for a in range(3):
-                    demand[a] -= g[a, i] * v
+            probes[i] = probe_value(p, s, i)
+            probing = probing or probes[i] != 0.0
+    demand = tau
+    if probing:  # the others make up what a probed thruster gives if healthy
+        demand = tau.copy()
+        for i in range(n):
+            for a in range(3):
+                demand[a] -= g[a, i] * probes[i]
     status = allocate_fault_aware(g, zeta_eff, demand, theta_max, prio, value(p, P.fa_zeta_dead),
                                   thr, value(p, P.fa_l2_weight), direction,
                                   value(p, P.fa_direction_min))
     run[0] = run[0] + 1.0 if status == 1 else 0.0
     if probing:
         for i in range(n):
-            v = probe_value(p, s, i)
-            if v != 0.0:
-                thr[i] = v
+            if probes[i] != 0.0:
+                thr[i] = probes[i]
     for i in range(n):
         law[i] = log_projection_inverse(min(max(thr[i], -theta_max[i]), theta_max[i]), theta_max[i])
     return status
